@@ -31,6 +31,7 @@
 
 namespace prescient::retarget {
 
+// the MVN body: 23 segments, 22 joints
 inline constexpr int kSegmentCount = 23;
 inline constexpr int kJointCount = 22;
 

@@ -14,7 +14,10 @@
 //                     forward range (d >= 0) or backward range (d < 0) into u in [-1, 1]
 //            c_R    = l_R + o (r_R - l_R) + u * (forward or backward range of the robot) n_R   (robot soles l_R, r_R)
 //   waist    z_R(i) = clamp(z_R,home + k (z_pelvis(i) - z_pelvis(0)), waist_min, waist_max)
-//   CoM z    z_R,home,com + k (z_com(i) - z_com(0))               k = robot waist height / human pelvis height at 0
+//   CoM z    z_R,home,com + k (z_com(i) - z_com(0))               k = 0.4, the hands' factor (a drop of the human
+//                                                                 pelvis by 0.3 m is 0.12 m for the robot, inside
+//                                                                 the 0.15 m it can squat)
+// Sample 0 is the first sample retargeted, or the calibration pose given to calibrate().
 //
 // Human -> iCub joint mapping (human angles of human_body.hpp; iCub signs from data/robot: positive torso_pitch
 // leans forward, torso_roll leans left, torso_yaw turns right, neck_pitch looks up, neck_yaw turns left,
@@ -23,7 +26,9 @@
 //   neck_pitch     = -neck_flexion       neck_yaw   = +neck_axial
 //   r_shoulder_yaw = +r_shoulder_rotation   r_elbow = +r_elbow_flexion   r_wrist_prosup = +r_pronation
 //   l_shoulder_yaw = +l_shoulder_rotation   l_elbow = +l_elbow_flexion   l_wrist_prosup = +l_pronation
-// The other iCub joints stay at home (the whole-body controller solves them for the hands, waist and CoM).
+// The other iCub joints stay at home (the whole-body controller solves them for the hands, waist and CoM). The
+// human angles come from the segment orientations of pN.csv, not from the N.csv joint export, which the shipped
+// recordings give at another rate and trimming.
 #pragma once
 
 #include <array>
@@ -47,7 +52,8 @@ struct RetargetModel {
   RobotHome robot;
   std::array<int, kPostureJoints.size()> posture_index{};  // index of each posture joint in robot.joint_names
   double hand_scale = 0.4;            // the paper's fixed scaling factor of end-effector translations
-  double height_scale = 0.0;          // k of the waist and CoM heights; 0: robot waist_home / human pelvis z at 0
+  double height_scale = 0.4;          // k of the waist and CoM heights: the paper's factor of every translation;
+                                      // 0: robot waist_home / human pelvis z at sample 0 (same-shape squats)
   double human_forward_m = 0.0;       // the operator's forward CoM range from the ankle line; 0: the distance to
                                       // the balls of the feet (Toe origins) at sample 0
   double human_backward_m = 0.06;     // backward range: the heel, about a quarter of a 0.26 m foot behind the ankle
@@ -85,7 +91,13 @@ struct RobotReference {
 // a fresh state: the next retarget_step takes its pose as sample 0
 RetargetState make_retarget_state();
 
-// retargets one body pose; the first call after make_retarget_state records sample 0. No heap allocation.
+// records the operator's calibration pose as the "0" of S2 (the pose matched to the robot's home): teleoperation
+// starts in it, and a recording made later in the session is retargeted from it rather than from its own first
+// sample
+void calibrate(const RetargetModel& model, RetargetState& state, const BodyPose& pose);
+
+// retargets one body pose; the first call on a state that was not calibrated records its pose as sample 0. No heap
+// allocation.
 RobotReference retarget_step(const RetargetModel& model, RetargetState& state, const BodyPose& pose);
 
 // the columns of a retargeted trajectory: com_x, com_y, com_z, waist_z, right_hand_x/y/z, left_hand_x/y/z [m],
