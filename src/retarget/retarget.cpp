@@ -29,7 +29,9 @@ void feet(const BodyPose& pose, Eigen::Vector2d& l_foot, Eigen::Vector2d& r_foot
   r_foot = ground(pose.position_m.col(kRightFoot));
 }
 
-void initialise(const RetargetModel& model, RetargetState& state, const BodyPose& pose) {
+}  // namespace
+
+void calibrate(const RetargetModel& model, RetargetState& state, const BodyPose& pose) {
   state.heading_rad = heading_rad(pose);
   state.world_to_robot = Eigen::AngleAxisd(-state.heading_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix();
   state.r_hand0_m = pose.position_m.col(kRightHand);
@@ -52,8 +54,6 @@ void initialise(const RetargetModel& model, RetargetState& state, const BodyPose
   state.human0_rad = mapped_posture(human_posture(pose));
   state.initialised = true;
 }
-
-}  // namespace
 
 RetargetModel make_retarget_model(RobotHome robot) {
   RetargetModel model;
@@ -102,7 +102,7 @@ Eigen::Vector2d robot_com_ground(const RobotHome& robot, double offset, double o
 
 RobotReference retarget_step(const RetargetModel& model, RetargetState& state, const BodyPose& pose) {
   if (!state.initialised) {
-    initialise(model, state, pose);
+    calibrate(model, state, pose);
   }
   const RobotHome& robot = model.robot;
   RobotReference out;
