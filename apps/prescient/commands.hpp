@@ -14,6 +14,9 @@ void register_replay(CLI::App& app);
 void register_qp_solve(CLI::App& app);
 void register_mocap_stream(CLI::App& app);
 void register_mocap_receive(CLI::App& app);
+void register_retarget(CLI::App& app);
+void register_generate(CLI::App& app);
+void register_plot(CLI::App& app);
 // further subcommands register here
 
 }  // namespace prescient::cli

@@ -21,6 +21,9 @@ int main(int argc, char** argv) {
   prescient::cli::register_bench(app);
   prescient::cli::register_replay(app);
   // further subcommands register here
+  prescient::cli::register_retarget(app);
+  prescient::cli::register_generate(app);
+  prescient::cli::register_plot(app);
   prescient::cli::register_mocap_stream(app);
   prescient::cli::register_mocap_receive(app);
   prescient::cli::register_qp_solve(app);
