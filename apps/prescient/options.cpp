@@ -61,6 +61,15 @@ void add_recognition_options(CLI::App& cmd, promp::RecognitionOptions& recogniti
                  "observation noise of the speed search's likelihood, times the conditioning noise")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
+  cmd.add_option("--alpha-prior", recognition.alpha_prior_scale,
+                 "width of the speed search's log-normal prior on alpha, times the spread of the demonstrations' "
+                 "speed factors (0: flat prior, maximum likelihood)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  cmd.add_option("--alpha-prior-weight", recognition.alpha_prior_weight,
+                 "weight of that prior against the likelihood, in scored observations")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   cmd.add_flag("!--discrete-alpha", recognition.continuous_alpha,
                "the paper's S18 only: speed factors among the demonstrations'");
 }

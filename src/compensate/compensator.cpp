@@ -62,9 +62,7 @@ Compensator::Compensator(const promp::TaskLibrary& library, CompensatorConfig co
     // S28: Delta y in mm for Cartesian signals, in deg x 10^-1 (tenths of a degree) for postures
     blend_scale_(s) = u == "rad" ? 1800.0 / 3.14159265358979323846 : u == "deg" ? 10.0 : 1000.0;
   }
-  if (config_.recognition.alpha_columns.empty())
-    for (int c : hands_)
-      for (int k = 0; k < 3; ++k) config_.recognition.alpha_columns.push_back(c + k);
+  if (config_.recognition.alpha_columns.empty()) config_.recognition.alpha_columns = promp::default_alpha_columns(library_);
 }
 
 CompensatorState Compensator::make_state(const Eigen::VectorXd& initial) const {

@@ -62,15 +62,23 @@ void evaluate_motion(const promp::TaskLibrary& library, const core::Motion& moti
   const double duration = traj.duration_s();
   const int n = traj.n_samples();
   MotionOutcome outcome{motion.task, motion.id, "", 1.0, duration};
+  // the recognition window starts at the motion's onset (S17: "the recognition starts whenever a motion is
+  // detected"), as the compensator does; a recording whose hands never pass the onset speed starts at 0
+  promp::RecognitionOptions recognition = options.recognition;  // the compensator's defaults
+  if (recognition.alpha_columns.empty()) recognition.alpha_columns = promp::default_alpha_columns(library);
+  const int onset = promp::detect_onset(traj, promp::hand_columns(library.tasks.front().signals), library.options.onset_speed);
+  const double t_onset = onset > 0 ? t_rel(onset) : 0.0;
+  outcome.onset_s = t_onset;
 
   for (int pi = 0; pi < 4; ++pi) {
     const Portion portion = kPortions[pi];
     double t_end = 0.0;
     switch (portion) {
       case Portion::kNoObs: t_end = -1.0; break;
-      case Portion::kRecognition: t_end = options.recognition_window_s; break;
-      case Portion::kQuarter: t_end = 0.25 * duration; break;
-      case Portion::kHalf: t_end = 0.5 * duration; break;
+      case Portion::kRecognition: t_end = t_onset + options.recognition_window_s; break;
+      // fractions of the motion itself, from its onset (the rest before it is not "motion")
+      case Portion::kQuarter: t_end = t_onset + 0.25 * (duration - t_onset); break;
+      case Portion::kHalf: t_end = t_onset + 0.5 * (duration - t_onset); break;
     }
     int n_obs = 0;
     while (n_obs < n && t_rel(n_obs) <= t_end + 1e-9) ++n_obs;
@@ -79,13 +87,13 @@ void evaluate_motion(const promp::TaskLibrary& library, const core::Motion& moti
     int task_index = k_true;
     double alpha = 1.0;
     if (portion != Portion::kNoObs) {
-      const promp::Recognition r = promp::recognise(library, t_rel, traj.values, n_obs, options.recognition);
+      const promp::Recognition r = promp::recognise(library, t_rel, traj.values, n_obs, recognition);
       task_index = r.task;
       alpha = r.alpha;
       if (portion == Portion::kRecognition) {
         outcome.recognised_task = library.tasks[static_cast<std::size_t>(r.task)].name;
         if (r.task == k_true) ++acc.correct;
-        acc.recognition_fraction.push_back(t_rel(n_obs - 1) / duration);
+        acc.recognition_fraction.push_back((t_rel(n_obs - 1) - t_onset) / (duration - t_onset));
       }
       if (portion == Portion::kHalf) outcome.alpha = alpha;
     }
@@ -98,7 +106,7 @@ void evaluate_motion(const promp::TaskLibrary& library, const core::Motion& moti
     const Eigen::RowVectorXd held = traj.values.row(last);
 
     // RMS over the rest of the motion
-    const int first_rest = portion == Portion::kNoObs ? 0 : n_obs;
+    const int first_rest = portion == Portion::kNoObs ? std::max(onset, 0) : n_obs;  // no_obs: the motion from its onset
     for (std::size_t s = 0; s < acc.signals.size(); ++s) {
       double se_p = 0.0, se_h = 0.0;
       for (int i = first_rest; i < n; ++i) {
@@ -112,7 +120,7 @@ void evaluate_motion(const promp::TaskLibrary& library, const core::Motion& moti
       smp.hold.push_back(std::sqrt(se_h / count));
     }
     // errors at horizons after the last observation (the start of the motion for no_obs)
-    const double t_last = portion == Portion::kNoObs ? 0.0 : t_rel(last);
+    const double t_last = portion == Portion::kNoObs ? t_onset : t_rel(last);
     for (std::size_t hi = 0; hi < options.horizons_s.size(); ++hi) {
       const double t_h = t_last + options.horizons_s[hi];
       if (t_h > duration + 1e-9) continue;
@@ -289,7 +297,7 @@ std::string to_json(const PredictionReport& report) {
   nlohmann::json motions = nlohmann::json::array();
   for (const MotionOutcome& m : report.motions)
     motions.push_back({{"task", m.task}, {"id", m.id}, {"recognised_task", m.recognised_task},
-                       {"alpha_at_half", m.alpha}, {"duration_s", m.duration_s}});
+                       {"alpha_at_half", m.alpha}, {"duration_s", m.duration_s}, {"onset_s", m.onset_s}});
   root["motions"] = motions;
   return root.dump(1) + "\n";
 }

@@ -38,15 +38,52 @@ double golden_section(F&& f, double lo, double hi, int max_evals, double* best) 
   return c1 < c2 ? x1 : x2;
 }
 
+// MAP rather than maximum likelihood in the speed search: a log-normal prior on alpha fitted to the
+// demonstrations' own speed factors S_alpha_k (widened by alpha_prior_scale), so that early or uninformative
+// observations (a hand that has barely moved) keep the speed near the demonstrated ones instead of drifting to
+// the search's edge; var = 0 is the flat prior
+struct SpeedPrior {
+  double mean = 0.0;  // of ln alpha
+  double var = 0.0;
+};
+SpeedPrior speed_prior(const TaskModel& task, const RecognitionOptions& options) {
+  SpeedPrior prior;
+  if (options.alpha_prior_scale <= 0.0 || task.alphas.empty()) return prior;
+  for (double a : task.alphas) prior.mean += std::log(a);
+  prior.mean /= static_cast<double>(task.alphas.size());
+  double spread = 0.0;
+  for (double a : task.alphas) spread += (std::log(a) - prior.mean) * (std::log(a) - prior.mean);
+  spread = task.alphas.size() > 1 ? std::sqrt(spread / static_cast<double>(task.alphas.size() - 1)) : 0.0;
+  const double sd = options.alpha_prior_scale * std::max(spread, options.alpha_prior_min_log_std);
+  prior.var = sd * sd;
+  return prior;
+}
+// the likelihood criterion per scored term, plus the prior's share (alpha_prior_weight terms' worth)
+double speed_likelihood_cost(const TaskModel& task, double alpha, const Eigen::VectorXd& t_rel_s,
+                             const Eigen::MatrixXd& values, int n_rows, TaskPosterior& posterior,
+                             const RecognitionOptions& options, const SpeedPrior& prior) {
+  double c = likelihood_cost(task, alpha, t_rel_s, values, n_rows, posterior, options.likelihood_noise_scale,
+                             options.alpha_columns, options.alpha_stride);
+  if (prior.var > 0.0 && n_rows > 0) {
+    const int stride = std::max(options.alpha_stride, 1);
+    const double n_terms = static_cast<double>((n_rows + stride - 1) / stride) *
+                           static_cast<double>(options.alpha_columns.empty() ? task.promps.size()
+                                                                             : options.alpha_columns.size());
+    const double d = std::log(alpha) - prior.mean;
+    c += 0.5 * d * d / prior.var * options.alpha_prior_weight / n_terms;
+  }
+  return c;
+}
+
 }  // namespace
 
 double refine_alpha(const TaskModel& task, const Eigen::VectorXd& t_rel_s, const Eigen::MatrixXd& values,
                     int n_rows, double alpha, double range, int iterations, const RecognitionOptions& options,
                     RecognitionWorkspace& workspace) {
+  const SpeedPrior prior = speed_prior(task, options);
   auto cost = [&](double a) {
     return options.criterion == AlphaCriterion::kLikelihood
-               ? likelihood_cost(task, a, t_rel_s, values, n_rows, workspace.posterior, options.likelihood_noise_scale,
-                                 options.alpha_columns, options.alpha_stride)
+               ? speed_likelihood_cost(task, a, t_rel_s, values, n_rows, workspace.posterior, options, prior)
                : alignment_cost(task, a, t_rel_s, values, n_rows, workspace.phi);
   };
   const double lo = std::max(alpha / (1.0 + range), options.alpha_min);
@@ -67,6 +104,14 @@ RecognitionWorkspace make_workspace(const TaskLibrary& library) {
   }
   w.alphas.resize(library.tasks.size());
   return w;
+}
+
+std::vector<int> default_alpha_columns(const TaskLibrary& library) {
+  std::vector<int> columns;
+  if (library.tasks.empty()) return columns;
+  for (int c : hand_columns(library.tasks.front().signals))
+    for (int k = 0; k < 3; ++k) columns.push_back(c + k);
+  return columns;
 }
 
 int detect_onset(const core::Trajectory& trajectory, const std::vector<int>& xyz_first_columns,
@@ -140,9 +185,9 @@ double estimate_alpha(const TaskModel& task, const Eigen::VectorXd& t_rel_s, con
   TaskPosterior& posterior = workspace->posterior;
   const bool likelihood = options.continuous_alpha && options.criterion == AlphaCriterion::kLikelihood;
   auto mean_distance = [&](double alpha) { return alignment_cost(task, alpha, t_rel_s, values, n_rows, scratch); };
+  const SpeedPrior prior = speed_prior(task, options);
   auto cost = [&](double alpha) {
-    return likelihood ? likelihood_cost(task, alpha, t_rel_s, values, n_rows, posterior, options.likelihood_noise_scale,
-                                      options.alpha_columns, options.alpha_stride)
+    return likelihood ? speed_likelihood_cost(task, alpha, t_rel_s, values, n_rows, posterior, options, prior)
                       : mean_distance(alpha);
   };
   // S18: the demonstrations' own speed factors
@@ -175,7 +220,8 @@ double estimate_alpha(const TaskModel& task, const Eigen::VectorXd& t_rel_s, con
     best_alpha = refined_cost <= grid_best ? refined : grid(best_i);
     if (at_bound) *at_bound = best_i == 0 || best_i == n - 1;
   }
-  if (likelihood) {
+  if (likelihood && prior.var == 0.0) {
+    // (with a prior on alpha the edges are what it rules out)
     // the sequential likelihood can hold an interior local minimum near the demonstrated speeds for a motion far
     // outside the range; the mean distance does not: when it puts the speed on an edge, and fits there at least
     // twice as well as at the likelihood's choice, report that edge

@@ -79,8 +79,8 @@ TEST_F(PredictionLoo, RightHandRecordsForEveryPortion) {
   const double rec = find("right_hand", Portion::kRecognition, std::nullopt)->fraction;
   EXPECT_GT(rec, 0.0);
   EXPECT_LT(rec, 0.5);
-  // the 0.5 s window of 3.4–4.5 s motions
-  EXPECT_NEAR(rec, 0.5 / 3.9, 0.04);
+  // the 1 s window after the onset, as a fraction of the motion from its onset (3.4-4.5 s motions)
+  EXPECT_NEAR(rec, 1.0 / 3.9, 0.04);
   EXPECT_EQ(find("right_hand", Portion::kQuarter, std::nullopt)->fraction, 0.25);
   EXPECT_EQ(find("right_hand", Portion::kHalf, std::nullopt)->fraction, 0.5);
   // every record over the rest of the motion covers the seven motions; horizons may be fewer

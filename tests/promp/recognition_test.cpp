@@ -96,6 +96,7 @@ TEST_P(TimeModulation, ContinuousSearchFindsTheSpeedFactor) {
         testing::scaled_mean(task, alpha, t_rel, values);
         const int n = std::max(2, static_cast<int>(fraction * static_cast<double>(t_rel.size())));
         RecognitionOptions options;
+        options.alpha_prior_scale = 0.0;  // the flat search (maximum likelihood); the prior is tested below
         options.criterion = criterion;
         bool at_bound = true;
         const double estimate = estimate_alpha(task, t_rel, values, n, options, &at_bound);
@@ -137,6 +138,7 @@ TEST_F(RecognitionTest, DiscreteSearchPicksADemonstratedSpeedFactor) {
 TEST_F(RecognitionTest, SpeedFactorOutsideTheSearchRangeIsFlagged) {
   const TaskModel& task = library_->tasks[1];
   RecognitionOptions options;  // alpha in [0.5, 2]
+  options.alpha_prior_scale = 0.0;  // the flat search (maximum likelihood); the prior is tested below
   for (double alpha : {3.0, 2.3, 0.45, 0.4}) {
     Eigen::VectorXd t_rel;
     Eigen::MatrixXd values;
@@ -167,6 +169,7 @@ TEST_F(RecognitionTest, SpeedFactorOutsideTheSearchRangeIsFlagged) {
 
 TEST_F(RecognitionTest, MuchSlowerMotionIsFlaggedByTheLikelihoodSearch) {
   RecognitionOptions options;
+  options.alpha_prior_scale = 0.0;  // the flat search (maximum likelihood); the prior is tested below
   for (std::size_t k = 0; k < library_->tasks.size(); ++k) {
     for (double alpha : {0.3, 0.35}) {
       for (double fraction : {0.3, 0.5, 1.0}) {
@@ -191,6 +194,7 @@ TEST_F(RecognitionTest, RefineAlphaSearchesLocally) {
   ASSERT_EQ(workspace.posterior.signals.size(), 3u);
   for (AlphaCriterion criterion : {AlphaCriterion::kLikelihood, AlphaCriterion::kMeanDistance}) {
     RecognitionOptions options;
+    options.alpha_prior_scale = 0.0;  // the flat search (maximum likelihood); the prior is tested below
     options.criterion = criterion;
     for (double alpha : {0.9, 1.2}) {
       Eigen::VectorXd t_rel;
@@ -269,6 +273,7 @@ TEST_F(RecognitionTest, LikelihoodCostOfColumnsAndStride) {
             likelihood_cost(task, 1.1, t_rel, values, n, post, 16.0, {2}));
   // the speed search restricted to a column still finds the speed
   RecognitionOptions options;
+  options.alpha_prior_scale = 0.0;  // the flat search (maximum likelihood); the prior is tested below
   options.alpha_columns = {2};  // z: lift moves mostly up
   options.alpha_stride = 4;
   EXPECT_NEAR(estimate_alpha(task, t_rel, values, n, options), 1.1, 0.022);
@@ -378,5 +383,35 @@ TEST_F(RecognitionTest, OnsetOfASyntheticMotion) {
   EXPECT_LE(speed_before, 0.05);
 }
 
+}  // namespace
+}  // namespace prescient::promp
+
+namespace prescient::promp {
+namespace {
+// the MAP speed search shrinks the flat estimate towards the demonstrations' speeds, more with more weight
+TEST_F(RecognitionTest, SpeedPriorShrinksTowardsTheDemonstratedSpeeds) {
+  const TaskModel& task = library_->tasks[0];
+  Eigen::VectorXd t_rel;
+  Eigen::MatrixXd values;
+  testing::scaled_mean(task, 1.5, t_rel, values);  // faster than every demonstration
+  const int n = static_cast<int>(0.2 * static_cast<double>(t_rel.size()));
+  double prior_mean = 0.0;
+  for (double a : task.alphas) prior_mean += std::log(a);
+  prior_mean = std::exp(prior_mean / static_cast<double>(task.alphas.size()));
+  RecognitionOptions options;
+  options.alpha_prior_scale = 0.0;
+  const double flat = estimate_alpha(task, t_rel, values, n, options);
+  EXPECT_NEAR(flat, 1.5, 0.03);
+  options.alpha_prior_scale = 1.0;
+  double previous = flat;
+  for (double weight : {10.0, 100.0, 1000.0, 10000.0}) {
+    options.alpha_prior_weight = weight;
+    const double map = estimate_alpha(task, t_rel, values, n, options);
+    EXPECT_LT(map, previous + 1e-6) << "weight " << weight;  // monotone towards the prior
+    EXPECT_GT(map, prior_mean - 1e-6) << "weight " << weight;  // never past it
+    previous = map;
+  }
+  EXPECT_LT(previous, 0.5 * (flat + prior_mean));  // a heavy prior wins
+}
 }  // namespace
 }  // namespace prescient::promp

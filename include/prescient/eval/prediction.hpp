@@ -20,7 +20,7 @@ const char* label(Portion portion);  // "no_obs", "recognition", "quarter", "hal
 struct PredictionOptions {
   promp::TrainOptions train;
   promp::RecognitionOptions recognition;
-  double recognition_window_s = 0.5;          // observations used for the initial recognition
+  double recognition_window_s = 1.0;          // (the paper: "about 1 s") seconds observed after the motion's onset for the initial recognition
   std::vector<double> horizons_s = {0.5, 1.0, 1.5, 2.0};
   int curve_points = 101;                      // samples of the error curves (normalised time of the motion)
 };
@@ -54,6 +54,7 @@ struct MotionOutcome {
   std::string recognised_task;  // at the recognition window
   double alpha = 1.0;           // at half motion
   double duration_s = 0.0;
+  double onset_s = 0.0;          // detected motion onset (hand speed), where the recognition window starts
 };
 
 struct PredictionReport {

@@ -25,6 +25,11 @@ struct RecognitionOptions {
   double likelihood_noise_scale = 16.0;  // observation noise variance of the likelihood criterion, times the prior's
   std::vector<int> alpha_columns;  // signals the speed search scores (empty: all), e.g. the hands only
   int alpha_stride = 1;            // score every alpha_stride-th observation in the speed search
+  double alpha_prior_scale = 1.0;  // likelihood search: log-normal prior on alpha, std = this x the spread of the
+                                   // demonstrations' ln S_alpha_k (MAP estimate); 0 = flat prior (maximum likelihood)
+  double alpha_prior_weight = 30.0;  // the prior's weight against the likelihood, as a number of scored terms:
+                                    // successive samples at 100 Hz are far from independent, so 1 is too weak
+  double alpha_prior_min_log_std = 0.05;  // floor of that spread (a task whose demonstrations share one speed)
 };
 
 // what recognition concluded
@@ -46,6 +51,9 @@ struct RecognitionWorkspace {
   std::vector<double> alphas;    // (n_tasks)
 };
 RecognitionWorkspace make_workspace(const TaskLibrary& library);
+// the signals the speed search scores by default: every coordinate of the hands (the end-effectors whose speed
+// marks the onset), so that tightly learned posture signals do not dominate the likelihood
+std::vector<int> default_alpha_columns(const TaskLibrary& library);
 
 // first sample at which the speed of any of the given 3-D position groups (column triples) exceeds the
 // threshold [unit/s]; -1 when it never does
