@@ -135,4 +135,12 @@ if(PRESCIENT_BUILD_TESTS)
   add_test(NAME cli.eval_prediction COMMAND prescient_cli eval prediction "${PRESCIENT_DATA_DIR}/putaside_box"
            --json "${cli_dir}/prediction.json")
   set_tests_properties(cli.eval_prediction PROPERTIES PASS_REGULAR_EXPRESSION "right_hand")
+  add_test(NAME cli.relay_help COMMAND prescient_cli relay --help)
+  set_tests_properties(cli.relay_help PROPERTIES PASS_REGULAR_EXPRESSION "--tau-f")
+  # ephemeral ports, nothing sent: starts, stops after 0.3 s, writes its report
+  add_test(NAME cli.relay_runs COMMAND prescient_cli relay --to-robot 127.0.0.1:9 --duration 0.3 --quiet
+           --outage 0.1:0.1 --report "${cli_dir}/relay.json")
+  set_tests_properties(cli.relay_runs PROPERTIES PASS_REGULAR_EXPRESSION "forward_received=0")
+  add_test(NAME cli.relay_refuses_bad_outage COMMAND prescient_cli relay --to-robot 127.0.0.1:9 --outage 3)
+  set_tests_properties(cli.relay_refuses_bad_outage PROPERTIES WILL_FAIL TRUE)
 endif()

@@ -183,7 +183,8 @@ void Relay::release(const InFlight& item, std::int64_t now_ns) {
   free_slots_.push_back(item.slot);
 }
 
-void Relay::run(const std::atomic<bool>& stop, double duration_s, bool flush) {
+void Relay::run(const std::atomic<bool>& stop, double duration_s, bool flush,
+                const std::function<void(const RelayReport&)>& progress) {
   // the kernel may defer a timer wake-up by this thread's slack (50 us by default): ask for 1 us
   ::prctl(PR_SET_TIMERSLACK, 1000UL, 0UL, 0UL, 0UL);
   start_ns_ = steady_ns();
@@ -191,9 +192,15 @@ void Relay::run(const std::atomic<bool>& stop, double duration_s, bool flush) {
   std::array<pollfd, 2> fds{pollfd{operator_socket_.native_handle(), POLLIN, 0},
                             pollfd{robot_socket_.native_handle(), POLLIN, 0}};
   constexpr std::int64_t kMaxWaitNs = 50'000'000;  // the stop flag is looked at every 50 ms at least
+  std::int64_t next_progress_ns = start_ns_ + 1'000'000'000;
   while (!stop.load(std::memory_order_relaxed)) {
     std::int64_t now = steady_ns();
     if (now >= end_ns) break;
+    if (progress && now >= next_progress_ns) {
+      next_progress_ns += 1'000'000'000;
+      report_.elapsed_s = double(now - start_ns_) * 1e-9;
+      progress(report_);
+    }
     std::int64_t wait = std::min(kMaxWaitNs, end_ns - now);
     if (!queue_.empty()) wait = std::clamp<std::int64_t>(queue_.top().release_ns - now, 0, wait);
     const timespec timeout{time_t(wait / 1'000'000'000), long(wait % 1'000'000'000)};

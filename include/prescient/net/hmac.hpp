@@ -18,7 +18,8 @@ inline constexpr std::size_t kHmacBytes = 32;
 
 // a pre-shared key and the OpenSSL context that computes HMAC-SHA256 with it. The key is set once (the context is
 // re-initialised per message with the same key, no key schedule per packet). Not thread-safe: one per thread.
-// Move-only. OpenSSL may allocate inside a computation (its own malloc): keep it off a control tick.
+// Move-only. OpenSSL 3.0 allocates twice per tag (it copies its digest contexts; measured in allocation_test):
+// authenticate and verify on a receiver thread, not in a control tick.
 class HmacKey {
  public:
   // a key of at least one byte; throws std::invalid_argument when empty, std::runtime_error when OpenSSL fails

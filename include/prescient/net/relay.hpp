@@ -13,6 +13,7 @@
 #include <atomic>
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <queue>
 #include <string>
 #include <vector>
@@ -115,8 +116,10 @@ class Relay {
   Endpoint robot_endpoint() const { return robot_socket_.local_endpoint(); }
 
   // relays until stop is set or duration_s has passed (<= 0: no limit); packets still in flight at the end are
-  // sent when flush is set, else dropped. Call once, on one thread; the report is complete when it returns.
-  void run(const std::atomic<bool>& stop, double duration_s = 0.0, bool flush = true);
+  // sent when flush is set, else dropped. progress, when given, is called about once a second (on this thread,
+  // with the report so far). Call once, on one thread; the report is complete when it returns.
+  void run(const std::atomic<bool>& stop, double duration_s = 0.0, bool flush = true,
+           const std::function<void(const RelayReport&)>& progress = {});
   const RelayReport& report() const { return report_; }
   const RelayConfig& config() const { return config_; }
 
