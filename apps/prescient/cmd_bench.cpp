@@ -9,6 +9,7 @@
 #include "prescient/core/csv.hpp"
 #include "prescient/eval/bench.hpp"
 #include "prescient/eval/bench_compensate.hpp"
+#include "prescient/net/bench.hpp"
 
 namespace prescient::cli {
 
@@ -27,6 +28,8 @@ void register_bench(CLI::App& app) {
     std::vector<core::BenchRecord> records = eval::run_promp_benchmarks(a->quick);
     std::fprintf(stderr, "bench: running the compensator benchmarks%s...\n", a->quick ? " (quick)" : "");
     for (core::BenchRecord& r : eval::run_compensator_benchmarks(a->quick)) records.push_back(std::move(r));
+    std::fprintf(stderr, "bench: running the link benchmarks%s...\n", a->quick ? " (quick)" : "");
+    for (core::BenchRecord& r : net::run_link_benchmarks(a->quick)) records.push_back(std::move(r));
     std::printf("%-32s %12s %12s %8s  %s\n", "benchmark", "median [us]", "p99 [us]", "n", "what");
     nlohmann::json out = nlohmann::json::array();
     for (const core::BenchRecord& r : records) {

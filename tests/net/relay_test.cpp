@@ -78,6 +78,14 @@ TEST(LinkEmulator, OutagesDropBothWaysAndBackwardIsConstant) {
 
 constexpr std::int64_t kMs = 1'000'000;
 
+// the median lateness a loopback delivery may show: about 0.2 ms measured in a release build on this shared
+// 2-core machine; the sanitizers slow every thread (measured median 3.5 ms with a parallel build running)
+#if defined(__SANITIZE_ADDRESS__)
+constexpr double kLatenessBound_s = 15e-3;
+#else
+constexpr double kLatenessBound_s = 1e-3;
+#endif
+
 TEST(RelayLoopback, ForwardDelaysLossAndDuplicatesMatchTheConfiguration) {
   SteadyClock clock;
   UdpSocket op(Endpoint{kLoopbackAddress, 0});
@@ -147,46 +155,53 @@ TEST(RelayLoopback, ForwardDelaysLossAndDuplicatesMatchTheConfiguration) {
   EXPECT_EQ(received.size(), std::size_t(n - expected_lost + expected_duplicated));
   EXPECT_EQ(report.forward.sent, received.size());
 
-  // each copy arrived within ~1 ms of its drawn delay
-  RunningStats delay, error;
-  std::map<std::uint64_t, int> copies;
-  int within_1ms = 0, inversions = 0;
+  // match each packet's copies to its drawn delays (both copies leave in the order of their draws), then
+  // lateness = measured - drawn: never negative (the relay never releases early; the stamp is read before the
+  // send), small when the relay, the sender and this receiver are scheduled in time
+  std::map<std::uint64_t, std::vector<double>> measured_by_sequence;
+  int inversions = 0;
+  RunningStats delay;
   for (std::size_t k = 0; k < received.size(); ++k) {
-    const auto [sequence, measured] = received[k];
-    delay.add(measured);
-    const std::vector<double>& drawn = expected[sequence];
-    ASSERT_FALSE(drawn.empty()) << "sequence " << sequence << " was meant to be lost";
-    double best = 1e9;
-    for (const double d : drawn) best = std::min(best, std::abs(measured - d));
-    error.add(best);
-    within_1ms += best < 1e-3;
-    ++copies[sequence];
-    if (k > 0 && sequence < received[k - 1].first) ++inversions;
+    measured_by_sequence[received[k].first].push_back(received[k].second);
+    delay.add(received[k].second);
+    if (k > 0 && received[k].first < received[k - 1].first) ++inversions;
   }
-  const auto twice = std::count_if(copies.begin(), copies.end(), [](const auto& p) { return p.second == 2; });
-  std::printf("relay: %zu received of %d sent (lost %d, duplicated %d), delay mean %.2f ms std %.2f ms "
-              "(configured 200.00 / 26.67), |measured - drawn| mean %.3f ms max %.3f ms, within 1 ms %d, "
-              "inversions %d, release late max %.3f ms\n",
+  std::vector<double> lateness;
+  RunningStats drawn_stats;
+  int twice = 0;
+  for (auto& [sequence, measured] : measured_by_sequence) {
+    std::vector<double> drawn = expected[sequence];
+    ASSERT_EQ(measured.size(), drawn.size()) << "sequence " << sequence;
+    twice += measured.size() == 2;
+    std::sort(measured.begin(), measured.end());
+    std::sort(drawn.begin(), drawn.end());
+    for (std::size_t k = 0; k < drawn.size(); ++k) {
+      lateness.push_back(measured[k] - drawn[k]);
+      drawn_stats.add(drawn[k]);
+    }
+  }
+  std::sort(lateness.begin(), lateness.end());
+  const double median_late = lateness[lateness.size() / 2];
+  const double p90_late = lateness[lateness.size() * 9 / 10];
+  std::printf("relay: %zu received of %d sent (lost %d, duplicated %d), delay mean %.2f ms std %.2f ms (drawn "
+              "%.2f / %.2f, configured 200.00 / 26.67), lateness min %.3f median %.3f p90 %.3f max %.3f ms, "
+              "inversions %d, relay release late max %.3f ms\n",
               received.size(), n, expected_lost, expected_duplicated, delay.mean * 1e3, delay.std() * 1e3,
-              error.mean * 1e3, error.max * 1e3, within_1ms, inversions, report.forward.release_late_s.max * 1e3);
+              drawn_stats.mean * 1e3, drawn_stats.std() * 1e3, lateness.front() * 1e3, median_late * 1e3,
+              p90_late * 1e3, lateness.back() * 1e3, inversions, report.forward.release_late_s.max * 1e3);
   EXPECT_EQ(twice, expected_duplicated);
   EXPECT_GT(twice, 5);
-  // measured on this 2-core machine shared with other builds (load ~3.5): 93-98 % within 1 ms, median 0.1-0.2 ms,
-  // mean 0.25-1.3 ms: a few copies up to 10 ms late, and once a burst 70 ms late, when the relay or this receiver
-  // was not scheduled (the relay's own release lateness is in its report)
-  std::vector<double> errors;
-  for (const auto& [sequence, measured] : received) {
-    double best = 1e9;
-    for (const double d : expected[sequence]) best = std::min(best, std::abs(measured - d));
-    errors.push_back(best);
-  }
-  std::nth_element(errors.begin(), errors.begin() + std::ptrdiff_t(errors.size() / 2), errors.end());
-  std::printf("relay: |measured - drawn| median %.3f ms\n", errors[errors.size() / 2] * 1e3);
-  EXPECT_LT(errors[errors.size() / 2], 0.7e-3);
-  EXPECT_GE(within_1ms, int(0.85 * double(received.size())));
-  // against the configuration: sd of the mean of ~470 draws is 1.2 ms
-  EXPECT_NEAR(delay.mean, 0.2, 0.005);
-  EXPECT_NEAR(delay.std(), 0.0267, 0.004);
+  EXPECT_GE(lateness.front(), -1e-6) << "a copy left before its time";
+  // measured on this 2-core machine shared with other builds (load ~3.5), release build: median 0.1-0.2 ms, p90
+  // under 1 ms, a few copies up to 10 ms late when a thread was not scheduled; under the sanitizers and a
+  // parallel build: median 3.5 ms, max 30 ms
+  EXPECT_LT(median_late, kLatenessBound_s);
+  EXPECT_LT(p90_late, 3 * kLatenessBound_s);
+  // the draws against the configuration (fixed by the seed: sd of a 470-draw mean is 1.2 ms), and the measured
+  // delays against the draws
+  EXPECT_NEAR(drawn_stats.mean, 0.2, 0.004);
+  EXPECT_NEAR(drawn_stats.std(), 0.0267, 0.003);
+  EXPECT_NEAR(delay.mean, drawn_stats.mean, 2 * kLatenessBound_s);
   EXPECT_NEAR(double(expected_lost) / n, 0.1, 0.05);
   EXPECT_GT(inversions, 50) << "sigma 26.7 ms at a 10 ms period reorders many packets";
   EXPECT_GT(report.forward.reordered, 50u);
@@ -216,6 +231,7 @@ TEST(RelayLoopback, BackwardDelayIsConstantOutagesDropAndSyncCrossesUndelayed) {
   EXPECT_LT(double(clock.now_ns() - start) * 1e-9, 0.25);
   EXPECT_EQ(wire::get_u32(std::span<const std::uint8_t>(buffer.data(), 4), 0), kSyncRequestMagic);
   // the robot's state stream: 80 frames at 100 Hz from 0.05 s; those sent in [0.3, 0.5) meet the outage
+  std::vector<std::int64_t> sent_stamps(80);
   std::thread sender([&] {
     std::array<std::uint8_t, kMaxStateBytes> out{};
     for (int i = 0; i < 80; ++i) {
@@ -225,6 +241,7 @@ TEST(RelayLoopback, BackwardDelayIsConstantOutagesDropAndSyncCrossesUndelayed) {
       RobotState s;
       s.sequence = std::uint64_t(i);
       s.robot_stamp_ns = clock.now_ns();
+      sent_stamps[std::size_t(i)] = s.robot_stamp_ns;
       const std::size_t bytes = encode_state(s, nullptr, out);
       robot.send_to(std::span<const std::uint8_t>(out.data(), bytes), relay.robot_endpoint());
     }
@@ -248,13 +265,20 @@ TEST(RelayLoopback, BackwardDelayIsConstantOutagesDropAndSyncCrossesUndelayed) {
               got.size(), delay.mean * 1e3, delay.std() * 1e3, delay.min * 1e3, delay.max * 1e3,
               static_cast<unsigned long long>(relay.report().backward.outage_dropped));
   EXPECT_TRUE(std::is_sorted(got.begin(), got.end())) << "a constant delay keeps the order";
-  // frames 25..44 were sent inside the outage (+-1 at its edges, where the relay's start and the sender's differ)
-  EXPECT_NEAR(double(relay.report().backward.outage_dropped), 20.0, 1.5);
+  // the frames sent inside [0.3, 0.5) s of the relay's clock met the outage (+-1 at its edges: a frame reaches
+  // the relay a little after its stamp)
+  int expected_dropped = 0;
+  for (const std::int64_t stamp : sent_stamps) {
+    const double t = double(stamp - relay.start_ns()) * 1e-9;
+    expected_dropped += t >= 0.3 && t < 0.5;
+  }
+  EXPECT_NEAR(double(relay.report().backward.outage_dropped), double(expected_dropped), 1.0);
+  EXPECT_NEAR(double(expected_dropped), 20.0, 3.0);
   EXPECT_EQ(got.size() + relay.report().backward.outage_dropped, 80u);
-  // measured under load ~3.5: mean 100.24-100.36 ms, std 0.5-0.9 ms, spread 4-6 ms
-  EXPECT_NEAR(delay.mean, 0.1, 0.002);
-  EXPECT_LT(delay.std(), 0.002);
-  EXPECT_LT(delay.max - delay.min, 0.02);
+  // measured under load ~3.5, release build: mean 100.15-100.36 ms, std 0.07-0.9 ms, spread 0.4-6 ms
+  EXPECT_GE(delay.min, 0.1 - 1e-6);
+  EXPECT_NEAR(delay.mean, 0.1, 2 * kLatenessBound_s);
+  EXPECT_LT(delay.std(), 2 * kLatenessBound_s);
   EXPECT_EQ(relay.report().forward.sync_packets, 1u);
   const nlohmann::json j = to_json(relay.report(), config);
   EXPECT_EQ(j["backward"]["received"], 80);

@@ -122,6 +122,8 @@ class Relay {
            const std::function<void(const RelayReport&)>& progress = {});
   const RelayReport& report() const { return report_; }
   const RelayConfig& config() const { return config_; }
+  // when run() started (steady clock [ns]; outage windows count from it)
+  std::int64_t start_ns() const { return start_ns_; }
 
  private:
   struct InFlight {
