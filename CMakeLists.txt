@@ -141,6 +141,8 @@ if(PRESCIENT_BUILD_TESTS)
   add_test(NAME cli.relay_runs COMMAND prescient_cli relay --to-robot 127.0.0.1:9 --duration 0.3 --quiet
            --outage 0.1:0.1 --report "${cli_dir}/relay.json")
   set_tests_properties(cli.relay_runs PROPERTIES PASS_REGULAR_EXPRESSION "forward_received=0")
+  add_test(NAME cli.clock_sync_help COMMAND prescient_cli clock-sync --help)
+  set_tests_properties(cli.clock_sync_help PROPERTIES PASS_REGULAR_EXPRESSION "--drift-ppm")
   add_test(NAME cli.relay_refuses_bad_outage COMMAND prescient_cli relay --to-robot 127.0.0.1:9 --outage 3)
   set_tests_properties(cli.relay_refuses_bad_outage PROPERTIES WILL_FAIL TRUE)
 endif()

@@ -18,6 +18,7 @@ void register_retarget(CLI::App& app);
 void register_generate(CLI::App& app);
 void register_plot(CLI::App& app);
 void register_relay(CLI::App& app);
+void register_clock_sync(CLI::App& app);
 // further subcommands register here
 
 }  // namespace prescient::cli

@@ -28,6 +28,7 @@ int main(int argc, char** argv) {
   prescient::cli::register_mocap_receive(app);
   prescient::cli::register_qp_solve(app);
   prescient::cli::register_relay(app);
+  prescient::cli::register_clock_sync(app);
 
   try {
     app.parse(argc, argv);
