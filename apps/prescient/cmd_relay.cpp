@@ -60,6 +60,7 @@ void print_direction(const char* name, const net::DirectionReport& d) {
               "%s_reordered=%llu\n%s_sync_packets=%llu\n",
               name, u(d.received), name, u(d.sent), name, u(d.lost), name, u(d.duplicated), name,
               u(d.outage_dropped), name, u(d.reordered), name, u(d.sync_packets));
+  if (d.forged > 0) std::printf("%s_forged=%llu\n", name, u(d.forged));
   if (d.oversized + d.pool_full + d.no_destination + d.send_errors > 0) {
     std::printf("%s_oversized=%llu\n%s_pool_full=%llu\n%s_no_destination=%llu\n%s_send_errors=%llu\n", name,
                 u(d.oversized), name, u(d.pool_full), name, u(d.no_destination), name, u(d.send_errors));
@@ -77,7 +78,7 @@ void print_direction(const char* name, const net::DirectionReport& d) {
 void register_relay(CLI::App& app) {
   struct Args {
     std::string listen_op = "0", to_robot, listen_robot = "0", to_op, report;
-    double tau_f_s = 0.75, sigma_s = -1.0, loss = 0.0, dup = 0.0, tau_b_s = -1.0, duration_s = 0.0;
+    double tau_f_s = 0.75, sigma_s = -1.0, loss = 0.0, dup = 0.0, tau_b_s = -1.0, duration_s = 0.0, forge_hz = 0.0;
     std::vector<std::string> outages;
     std::uint64_t seed = 1;
     bool delay_sync = false, quiet = false;
@@ -119,6 +120,11 @@ void register_relay(CLI::App& app) {
       ->check(CLI::Range(0.0, 60.0));
   cmd->add_option("--outage", a->outages, "START:LEN [s after the relay starts]: the link is down both ways "
                                           "(repeatable)");
+  cmd->add_option("--forge-rate", a->forge_hz, "inject this many forged command packets per second towards the "
+                                               "robot (HMAC under random keys, sequences just ahead of the real "
+                                               "ones): the robot must reject them all")
+      ->check(CLI::Range(0.0, 100000.0))
+      ->capture_default_str();
   cmd->add_option("--seed", a->seed, "seed of the delay, loss and duplicate draws")->capture_default_str();
   cmd->add_option("--duration", a->duration_s, "stop after this many seconds (0: until Ctrl-C)")
       ->check(CLI::NonNegativeNumber)
@@ -148,6 +154,7 @@ void register_relay(CLI::App& app) {
     for (const std::string& o : a->outages) config.link.outages.push_back(outage_option(o));
     config.link.delay_sync = a->delay_sync;
     config.link.seed = a->seed;
+    config.link.forge_rate_hz = a->forge_hz;
     config.pool_slots = a->pool;
     config.slot_bytes = static_cast<std::size_t>(a->max_datagram);
     net::Relay relay(config);

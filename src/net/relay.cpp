@@ -14,6 +14,8 @@
 #include <system_error>
 
 #include "prescient/net/clock_sync.hpp"
+#include "prescient/net/command_packet.hpp"
+#include "prescient/net/hmac.hpp"
 
 namespace prescient::net {
 
@@ -40,7 +42,8 @@ nlohmann::json direction_json(const DirectionReport& d) {
           {"outage_dropped", d.outage_dropped}, {"oversized", d.oversized},
           {"pool_full", d.pool_full},       {"no_destination", d.no_destination},
           {"sync_packets", d.sync_packets}, {"reordered", d.reordered},
-          {"send_errors", d.send_errors},   {"delay", stats_json(d.delay_s)},
+          {"send_errors", d.send_errors},   {"forged", d.forged},
+          {"delay", stats_json(d.delay_s)},
           {"release_late", stats_json(d.release_late_s)}};
 }
 
@@ -100,7 +103,8 @@ Relay::Relay(const RelayConfig& config)
       robot_socket_(config.listen_robot),
       operator_address_(config.to_operator),
       pool_(std::size_t(std::max(config.pool_slots, 1)) * config.slot_bytes),
-      scratch_(config.slot_bytes + 1) {
+      scratch_(config.slot_bytes + 1),
+      forge_rng_(config.link.seed ^ 0x9e3779b97f4a7c15ULL) {
   config_.pool_slots = std::max(config_.pool_slots, 1);
   free_slots_.reserve(std::size_t(config_.pool_slots));
   for (int i = config_.pool_slots; i-- > 0;) free_slots_.push_back(i);
@@ -149,14 +153,38 @@ void Relay::receive_from(UdpSocket& socket, bool forward, std::int64_t now_ns) {
     const Received r = socket.try_receive(scratch_);
     if (!r.ok()) return;
     if (forward) operator_address_ = config_.to_operator.port != 0 ? config_.to_operator : r.from;
-    if (r.truncated()) {
-      DirectionReport& d = forward ? report_.forward : report_.backward;
-      ++d.received;
-      ++d.oversized;
-      ++arrivals_[forward ? 0 : 1];
-      continue;
-    }
+    // a datagram longer than the scratch (slot_bytes + 1) reads as slot_bytes + 1 bytes: schedule counts it as
+    // oversized after drawing its fate, like any other
     schedule(std::span<const std::uint8_t>(scratch_.data(), r.size_bytes), forward, now_ns);
+    if (forward && !is_sync_packet(std::span<const std::uint8_t>(scratch_.data(), r.size_bytes))) {
+      remember_command(std::span<const std::uint8_t>(scratch_.data(), r.size_bytes));
+    }
+  }
+}
+
+void Relay::remember_command(std::span<const std::uint8_t> datagram) {
+  if (datagram.size() < kCommandFixedBytes || wire::get_u32(datagram, 0) != kCommandMagic) return;
+  last_command_sequence_ = wire::get_u64(datagram, 8);
+  last_command_stamp_ns_ = wire::get_i64(datagram, 16);
+  last_command_count_ = std::min<int>(wire::get_u16(datagram, 6), kMaxCommandValues);
+}
+
+void Relay::inject_forged() {
+  std::array<std::uint8_t, 16> guess{};
+  for (std::uint8_t& g : guess) g = static_cast<std::uint8_t>(forge_rng_.next());
+  HmacKey key{std::span<const std::uint8_t>(guess)};
+  Command c;
+  c.sequence = last_command_sequence_ + 1 + forge_rng_.next() % 8;
+  c.operator_stamp_ns = last_command_stamp_ns_ + 10'000'000;
+  c.count = last_command_count_;
+  for (int i = 0; i < c.count; ++i) c.reference[std::size_t(i)] = 2.0 * forge_rng_.uniform() - 1.0;
+  std::array<std::uint8_t, kMaxCommandBytes> out{};
+  const std::size_t n = encode_command(c, &key, out);
+  try {
+    robot_socket_.send_to(std::span<const std::uint8_t>(out.data(), n), config_.to_robot);
+    ++report_.forward.forged;
+  } catch (const std::system_error&) {
+    ++report_.forward.send_errors;
   }
 }
 
@@ -193,6 +221,9 @@ void Relay::run(const std::atomic<bool>& stop, double duration_s, bool flush,
                             pollfd{robot_socket_.native_handle(), POLLIN, 0}};
   constexpr std::int64_t kMaxWaitNs = 50'000'000;  // the stop flag is looked at every 50 ms at least
   std::int64_t next_progress_ns = start_ns_ + 1'000'000'000;
+  const bool forging = config_.link.forge_rate_hz > 0.0;
+  const std::int64_t forge_period_ns = forging ? std::max<std::int64_t>(1, std::llround(1e9 / config_.link.forge_rate_hz)) : 0;
+  std::int64_t next_forge_ns = start_ns_ + forge_period_ns;
   while (!stop.load(std::memory_order_relaxed)) {
     std::int64_t now = steady_ns();
     if (now >= end_ns) break;
@@ -203,6 +234,7 @@ void Relay::run(const std::atomic<bool>& stop, double duration_s, bool flush,
     }
     std::int64_t wait = std::min(kMaxWaitNs, end_ns - now);
     if (!queue_.empty()) wait = std::clamp<std::int64_t>(queue_.top().release_ns - now, 0, wait);
+    if (forging) wait = std::clamp<std::int64_t>(next_forge_ns - now, 0, wait);
     const timespec timeout{time_t(wait / 1'000'000'000), long(wait % 1'000'000'000)};
     for (pollfd& p : fds) p.revents = 0;
     const int ready = ::ppoll(fds.data(), fds.size(), &timeout, nullptr);
@@ -218,6 +250,7 @@ void Relay::run(const std::atomic<bool>& stop, double duration_s, bool flush,
       queue_.pop();
       release(item, now);
     }
+    for (; forging && next_forge_ns <= now; next_forge_ns += forge_period_ns) inject_forged();
   }
   if (flush) {
     // what is still in flight leaves at its time (without receiving more)
@@ -253,7 +286,8 @@ nlohmann::json to_json(const RelayReport& report, const RelayConfig& config) {
             {"tau_b_s", l.backward_delay_s},
             {"outages", outages},
             {"delay_sync", l.delay_sync},
-            {"seed", l.seed}}},
+            {"seed", l.seed},
+            {"forge_rate_hz", l.forge_rate_hz}}},
           {"elapsed_s", report.elapsed_s},
           {"max_in_flight", report.max_in_flight},
           {"forward", direction_json(report.forward)},

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdio>
 #include <map>
+#include <numeric>
 #include <thread>
 #include <vector>
 
@@ -283,6 +284,60 @@ TEST(RelayLoopback, BackwardDelayIsConstantOutagesDropAndSyncCrossesUndelayed) {
   const nlohmann::json j = to_json(relay.report(), config);
   EXPECT_EQ(j["backward"]["received"], 80);
   EXPECT_EQ(j["config"]["outages"][0]["length_s"], 0.2);
+}
+
+TEST(RelayLoopback, ForgedPacketsInjectedOnTheLinkAreAllRejectedAndRealOnesStillPass) {
+  SteadyClock clock;
+  HmacKey key("operator and robot");
+  UdpSocket op(Endpoint{kLoopbackAddress, 0});
+  UdpSocket robot(Endpoint{kLoopbackAddress, 0});
+  RelayConfig config;
+  config.to_robot = robot.local_endpoint();
+  config.link.forward_delay_s = 0.05;
+  config.link.forward_jitter_s = 0.005;
+  config.link.forge_rate_hz = 300.0;
+  Relay relay(config);
+  std::atomic<bool> stop{false};
+  std::thread relay_thread([&] { relay.run(stop); });
+  std::thread sender([&] {
+    std::array<std::uint8_t, kMaxCommandBytes> out{};
+    for (int i = 0; i < 40; ++i) {
+      Command c;
+      c.sequence = std::uint64_t(1000 + i);
+      c.operator_stamp_ns = clock.now_ns();
+      c.count = 12;
+      const std::size_t bytes = encode_command(c, &key, out);
+      op.send_to(std::span<const std::uint8_t>(out.data(), bytes), relay.operator_endpoint());
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+  });
+  ReplayWindow window;
+  Command c;
+  std::array<std::uint8_t, kMaxCommandBytes + 1> buffer{};
+  std::array<int, kPacketStatusCount> by_status{};
+  std::vector<std::uint64_t> accepted;
+  const auto until = std::chrono::steady_clock::now() + std::chrono::milliseconds(700);
+  while (std::chrono::steady_clock::now() < until) {
+    const Received r = robot.receive(buffer, std::chrono::milliseconds(50));
+    if (!r.ok()) continue;
+    const PacketStatus status = decode_command(std::span<const std::uint8_t>(buffer.data(), r.size_bytes), &key,
+                                               &window, c);
+    ++by_status[std::size_t(status)];
+    if (status == PacketStatus::kOk) accepted.push_back(c.sequence);
+  }
+  stop = true;  // the forger stops with the relay: what it sent after the loop above is not read
+  sender.join();
+  relay_thread.join();
+  const std::uint64_t forged = relay.report().forward.forged;
+  std::printf("relay forging: %llu forged injected, %d rejected bad_hmac, %zu real accepted\n",
+              static_cast<unsigned long long>(forged), by_status[std::size_t(PacketStatus::kBadHmac)],
+              accepted.size());
+  EXPECT_GT(forged, 100u);
+  EXPECT_GE(std::uint64_t(by_status[std::size_t(PacketStatus::kBadHmac)]) + 5, forged);
+  EXPECT_GT(by_status[std::size_t(PacketStatus::kBadHmac)], 100);
+  EXPECT_EQ(accepted.size(), 40u) << "forgeries with sequences just ahead did not lock real commands out";
+  EXPECT_EQ(by_status[std::size_t(PacketStatus::kBadHmac)] + int(accepted.size()),
+            std::accumulate(by_status.begin(), by_status.end(), 0));
 }
 
 }  // namespace

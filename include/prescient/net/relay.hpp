@@ -42,6 +42,11 @@ struct LinkConfig {
   std::vector<Outage> outages;
   bool delay_sync = false;             // delay clock-sync packets like the rest
   std::uint64_t seed = 1;
+  // forged command packets injected towards the robot per second (an attacker on the link): well-formed, tagged
+  // with HMAC-SHA256 under a fresh random key each, sequence just above the newest real command seen (so an
+  // accepted forgery would also lock real commands out of the replay window), random finite references. Drawn
+  // from their own stream: forging does not change the real packets' fates.
+  double forge_rate_hz = 0.0;
 };
 
 // what happens to one packet
@@ -53,7 +58,8 @@ struct Fate {
 };
 
 // the relay's decisions without sockets: seeded, the n-th forward packet's fate depends only on the seed, n and
-// its arrival time (every forward packet draws the same four numbers: loss, delay, duplicate, duplicate's delay;
+// its arrival time (clock-sync packets excluded: they draw nothing unless delay_sync; every forward packet draws
+// the same four numbers: loss, delay, duplicate, duplicate's delay;
 // a delay below zero is clamped to zero, as in compensate::simulate_link)
 class LinkEmulator {
  public:
@@ -96,6 +102,7 @@ struct DirectionReport {
   std::uint64_t sync_packets = 0;    // clock-sync packets (undelayed unless delay_sync)
   std::uint64_t reordered = 0;       // copies sent after a copy of a later-arriving packet
   std::uint64_t send_errors = 0;
+  std::uint64_t forged = 0;          // forward: forged packets injected (forge_rate_hz)
   RunningStats delay_s;              // drawn delays of the copies sent (sync packets excluded)
   RunningStats release_late_s;       // actual send time - scheduled release time
 };
@@ -141,6 +148,8 @@ class Relay {
   void receive_from(UdpSocket& socket, bool forward, std::int64_t now_ns);
   void schedule(std::span<const std::uint8_t> datagram, bool forward, std::int64_t now_ns);
   void release(const InFlight& item, std::int64_t now_ns);
+  void remember_command(std::span<const std::uint8_t> datagram);
+  void inject_forged();
 
   RelayConfig config_;
   LinkEmulator link_;
@@ -153,6 +162,11 @@ class Relay {
   std::int64_t start_ns_ = 0;
   std::uint64_t order_ = 0, arrivals_[2] = {0, 0}, newest_released_[2] = {0, 0};
   bool released_any_[2] = {false, false};
+  // forging: its own random stream, and what the newest real command looked like
+  core::PortableRandom forge_rng_;
+  std::uint64_t last_command_sequence_ = 0;
+  std::int64_t last_command_stamp_ns_ = 0;
+  int last_command_count_ = 16;
   RelayReport report_;
 };
 
