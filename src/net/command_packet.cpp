@@ -194,4 +194,48 @@ PacketStatus decode_state(std::span<const std::uint8_t> datagram, HmacKey* key, 
   return PacketStatus::kOk;
 }
 
+std::size_t encode_link_report(const LinkReport& report, HmacKey* key, std::span<std::uint8_t> out,
+                               PacketStatus* status) {
+  return encode_frame(kLinkReportMagic, kLinkReportBytes, 0, 0, nullptr, key, out, status,
+                      [&](std::span<std::uint8_t> o) {
+                        wire::put_u64(o, 8, report.sequence);
+                        wire::put_i64(o, 16, report.operator_stamp_ns);
+                        wire::put_i64(o, 24, report.playout_delay_ns);
+                        wire::put_i64(o, 32, report.buffer_length_ns);
+                        wire::put_i64(o, 40, report.transit_mean_ns);
+                        wire::put_i64(o, 48, report.transit_std_ns);
+                        wire::put_u64(o, 56, report.frames_played);
+                        wire::put_u64(o, 64, report.frames_late);
+                        wire::put_f64(o, 72, report.added_trend);
+                      });
+}
+
+PacketStatus decode_link_report(std::span<const std::uint8_t> datagram, HmacKey* key, ReplayWindow* window,
+                                LinkReport& report) {
+  int count = 0;
+  const PacketStatus framed = check_frame(datagram, kLinkReportMagic, kLinkReportBytes, 0, key, count);
+  if (framed != PacketStatus::kOk) return framed;
+  LinkReport r;
+  r.sequence = wire::get_u64(datagram, 8);
+  r.operator_stamp_ns = wire::get_i64(datagram, 16);
+  r.playout_delay_ns = wire::get_i64(datagram, 24);
+  r.buffer_length_ns = wire::get_i64(datagram, 32);
+  r.transit_mean_ns = wire::get_i64(datagram, 40);
+  r.transit_std_ns = wire::get_i64(datagram, 48);
+  r.frames_played = wire::get_u64(datagram, 56);
+  r.frames_late = wire::get_u64(datagram, 64);
+  r.added_trend = wire::get_f64(datagram, 72);
+  if (!std::isfinite(r.added_trend)) return PacketStatus::kNonFinite;
+  if (r.playout_delay_ns < 0 || r.buffer_length_ns < 0 || r.buffer_length_ns > r.playout_delay_ns ||
+      r.transit_std_ns < 0) {
+    return PacketStatus::kBadHeader;
+  }
+  if (window != nullptr) {
+    if (!window->is_fresh(r.sequence)) return PacketStatus::kReplay;
+    window->accept(r.sequence);
+  }
+  report = r;
+  return PacketStatus::kOk;
+}
+
 }  // namespace prescient::net

@@ -101,4 +101,17 @@ bool JitterBuffer::pop_due(std::int64_t now_ns, PlayedFrame& frame) {
   return true;
 }
 
+LinkReport make_link_report(const JitterBuffer& buffer) {
+  const JitterBufferStats& s = buffer.stats();
+  LinkReport r;
+  r.playout_delay_ns = buffer.delay_ns();
+  r.buffer_length_ns = std::llround(buffer.config().length_s * 1e9);
+  r.transit_mean_ns = std::llround(s.transit_s.mean * 1e9);
+  r.transit_std_ns = std::llround(s.transit_s.std() * 1e9);
+  r.frames_played = s.played;
+  r.frames_late = s.late;
+  r.added_trend = s.added_trend();
+  return r;
+}
+
 }  // namespace prescient::net

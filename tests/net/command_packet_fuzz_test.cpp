@@ -1,5 +1,6 @@
 // net/command_packet_fuzz_test.cpp: seeded mutations of command and state packets through the decoders (run under
 // ASan by scripts/test.sh): every one rejected or decoded to finite values; forged packets all rejected.
+// Command, state and link-report packets, each datagram through all three decoders.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -39,6 +40,14 @@ std::vector<Bytes> seeds(HmacKey& key) {
       b.resize(encode_state(s, k, b));
       out.push_back(b);
     }
+  }
+  LinkReport report;
+  report.playout_delay_ns = 850'000'000;
+  report.buffer_length_ns = 100'000'000;
+  for (HmacKey* k : {static_cast<HmacKey*>(nullptr), &key}) {
+    Bytes b(kMaxLinkReportBytes);
+    b.resize(encode_link_report(report, k, b));
+    out.push_back(b);
   }
   return out;
 }
@@ -91,15 +100,22 @@ TEST(PacketFuzz, MutatedDatagramsAreRejectedOrDecodedFinite) {
   std::array<int, kPacketStatusCount> by_status{};
   Command command;
   RobotState state;
+  LinkReport report;
   for (int i = 0; i < kMutations; ++i) {
     const Bytes& seed = base[rng() % base.size()];
     const Bytes b = mutate(seed, rng);
     for (HmacKey* k : {static_cast<HmacKey*>(nullptr), &key}) {
       const PacketStatus sc = decode_command(b, k, nullptr, command);
       const PacketStatus ss = decode_state(b, k, nullptr, state);
+      const PacketStatus sr = decode_link_report(b, k, nullptr, report);
       ++by_status[std::size_t(sc)];
       ++by_status[std::size_t(ss)];
-      ASSERT_FALSE(sc == PacketStatus::kOk && ss == PacketStatus::kOk);
+      ++by_status[std::size_t(sr)];
+      ASSERT_LE(int(sc == PacketStatus::kOk) + int(ss == PacketStatus::kOk) + int(sr == PacketStatus::kOk), 1);
+      if (sr == PacketStatus::kOk) {
+        ASSERT_TRUE(std::isfinite(report.added_trend));
+        ASSERT_GE(report.playout_delay_ns, report.buffer_length_ns);
+      }
       if (sc == PacketStatus::kOk) {
         ASSERT_LE(command.count, kMaxCommandValues);
         ASSERT_TRUE(all_finite(command.reference.data(), command.count));
@@ -108,9 +124,10 @@ TEST(PacketFuzz, MutatedDatagramsAreRejectedOrDecodedFinite) {
         ASSERT_LE(state.count, kMaxStateValues);
         ASSERT_TRUE(all_finite(state.state.data(), state.count));
       }
-      (sc == PacketStatus::kOk || ss == PacketStatus::kOk) ? ++decoded : ++rejected;
+      const bool any = sc == PacketStatus::kOk || ss == PacketStatus::kOk || sr == PacketStatus::kOk;
+      any ? ++decoded : ++rejected;
       // with the key, a packet that differs from its (tagged) seed is never accepted
-      if (k != nullptr && b != seed && (sc == PacketStatus::kOk || ss == PacketStatus::kOk)) ++tagged_accepted_changed;
+      if (k != nullptr && b != seed && any) ++tagged_accepted_changed;
     }
   }
   EXPECT_EQ(tagged_accepted_changed, 0);

@@ -237,5 +237,47 @@ TEST(StatePacket, RoundTripWithTheAnsweredCommandsStamps) {
   EXPECT_EQ(decode_command(b, &key, nullptr, c), PacketStatus::kBadMagic);
 }
 
+TEST(LinkReportPacket, RoundTripAndConsistencyChecks) {
+  HmacKey key("link key");
+  LinkReport r;
+  r.sequence = 3;
+  r.operator_stamp_ns = 42;
+  r.playout_delay_ns = 850'000'000;
+  r.buffer_length_ns = 100'000'000;
+  r.transit_mean_ns = 760'000'000;
+  r.transit_std_ns = 20'000'000;
+  r.frames_played = 1000;
+  r.frames_late = 7;
+  r.added_trend = -2e-4;
+  Bytes b(kMaxLinkReportBytes);
+  b.resize(encode_link_report(r, &key, b));
+  EXPECT_EQ(b.size(), kMaxLinkReportBytes);
+  LinkReport got;
+  ReplayWindow window;
+  ASSERT_EQ(decode_link_report(b, &key, &window, got), PacketStatus::kOk);
+  EXPECT_EQ(got.sequence, 3u);
+  EXPECT_EQ(got.frames_late, 7u);
+  EXPECT_DOUBLE_EQ(got.tau_b_s(), 0.85);
+  EXPECT_EQ(got.added_trend, -2e-4);
+  EXPECT_EQ(decode_link_report(b, &key, &window, got), PacketStatus::kReplay);
+  const auto status_of = [&](LinkReport bad) {
+    Bytes out(kMaxLinkReportBytes);
+    out.resize(encode_link_report(bad, nullptr, out));
+    LinkReport ignored;
+    return decode_link_report(out, nullptr, nullptr, ignored);
+  };
+  LinkReport negative = r;
+  negative.playout_delay_ns = -1;
+  EXPECT_EQ(status_of(negative), PacketStatus::kBadHeader);
+  LinkReport longer = r;
+  longer.buffer_length_ns = r.playout_delay_ns + 1;
+  EXPECT_EQ(status_of(longer), PacketStatus::kBadHeader) << "d cannot exceed tau_b,D + d";
+  LinkReport nan = r;
+  nan.added_trend = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_EQ(status_of(nan), PacketStatus::kNonFinite);
+  Command c;
+  EXPECT_EQ(decode_command(b, &key, nullptr, c), PacketStatus::kBadMagic);
+}
+
 }  // namespace
 }  // namespace prescient::net

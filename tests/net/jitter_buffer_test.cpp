@@ -87,6 +87,12 @@ TEST(JitterBuffer, PlaysEveryFrameAtStampPlusConstantDelayInStampOrder) {
   EXPECT_LE(s.max_occupancy, 16);
   EXPECT_EQ(buffer.occupancy(), 0);
   EXPECT_NEAR(s.added_trend(), 0.0, 1e-3);
+  // what the operator tells the robot: tau_b = tau_b,D + d from the buffer, not from a constant in the robot
+  const LinkReport report = make_link_report(buffer);
+  EXPECT_DOUBLE_EQ(report.tau_b_s(), 0.15);
+  EXPECT_EQ(report.buffer_length_ns, 100'000'000);
+  EXPECT_EQ(report.frames_played, 1000u);
+  EXPECT_NEAR(double(report.transit_mean_ns) * 1e-9, s.transit_s.mean, 1e-9);
 }
 
 TEST(JitterBuffer, DropsAndCountsFramesLaterThanTheBufferLength) {

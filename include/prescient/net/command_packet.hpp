@@ -8,6 +8,11 @@
 // State (magic "PSTA", 48 + 8n bytes before the tag), robot -> operator:
 //   8 sequence u64 | 16 robot time stamp i64 [ns, robot clock] | 24 answered command's sequence u64 |
 //   32 its operator time stamp i64 [ns] | 40 its receive time i64 [ns, robot clock] | 48 state[n] f64
+// Link report (magic "PLNK", 80 bytes before the tag, no values), operator -> robot, the jitter buffer's figures so
+// that the robot takes tau_b from the link rather than from a constant (Appendix III-C's RTCP-like statistics):
+//   8 sequence u64 | 16 operator time stamp i64 [ns] | 24 playout delay tau_b,D + d i64 [ns] | 32 d i64 [ns] |
+//   40 transit mean i64 [ns] | 48 transit std i64 [ns] | 56 frames played u64 | 64 frames late u64 |
+//   72 added-latency trend f64 [s/s]
 #pragma once
 
 #include <array>
@@ -31,6 +36,9 @@ inline constexpr std::uint32_t kCommandMagic = wire::magic("PCMD");
 inline constexpr std::uint32_t kStateMagic = wire::magic("PSTA");
 inline constexpr std::size_t kCommandFixedBytes = 24;
 inline constexpr std::size_t kStateFixedBytes = 48;
+inline constexpr std::uint32_t kLinkReportMagic = wire::magic("PLNK");
+inline constexpr std::size_t kLinkReportBytes = 80;
+inline constexpr std::size_t kMaxLinkReportBytes = kLinkReportBytes + kHmacBytes;
 // the most values a packet carries (compensate::kMaxSignals references; a whole-body state)
 inline constexpr int kMaxCommandValues = 64;
 inline constexpr int kMaxStateValues = 256;
@@ -75,6 +83,22 @@ struct RobotState {
   std::array<double, kMaxStateValues> state{};  // (count) robot state vector
 };
 
+// the operator's jitter-buffer figures, sent to the robot now and then
+struct LinkReport {
+  std::uint64_t sequence = 0;
+  std::int64_t operator_stamp_ns = 0;   // operator clock when written
+  std::int64_t playout_delay_ns = 0;    // tau_b,D + d: the backward delay the operator sees (what to anticipate)
+  std::int64_t buffer_length_ns = 0;    // d
+  std::int64_t transit_mean_ns = 0;     // backward transit as measured (mapped stamp to arrival)
+  std::int64_t transit_std_ns = 0;
+  std::uint64_t frames_played = 0;
+  std::uint64_t frames_late = 0;        // dropped for arriving after their playout time
+  double added_trend = 0.0;             // [s/s]: non-zero when the buffer's latency creeps (clock skew)
+
+  // the backward delay to anticipate [s]
+  double tau_b_s() const { return double(playout_delay_ns) * 1e-9; }
+};
+
 // sequence numbers already accepted: the newest one and a bitmap of the kWindow before it (IPsec-style sliding
 // window, RFC 4303 3.4.3). No allocation.
 class ReplayWindow {
@@ -107,6 +131,13 @@ std::size_t encode_state(const RobotState& state, HmacKey* key, std::span<std::u
                          PacketStatus* status = nullptr);
 PacketStatus decode_state(std::span<const std::uint8_t> datagram, HmacKey* key, ReplayWindow* window,
                           RobotState& state);
+
+// the same for the operator -> robot link report (a negative delay or length, or a non-finite trend, is kBadHeader
+// / kNonFinite)
+std::size_t encode_link_report(const LinkReport& report, HmacKey* key, std::span<std::uint8_t> out,
+                               PacketStatus* status = nullptr);
+PacketStatus decode_link_report(std::span<const std::uint8_t> datagram, HmacKey* key, ReplayWindow* window,
+                                LinkReport& report);
 
 // the framing shared by every packet kind (also the clock-sync packets): a header for count values, a fixed part
 // of fixed_bytes (header included) and an optional tag. Returns the total length, or 0 when out is too small.

@@ -107,4 +107,7 @@ class JitterBuffer {
   JitterBufferStats stats_;
 };
 
+// the buffer's figures as a link report for the robot: [out] everything but sequence and stamp, which the caller sets
+LinkReport make_link_report(const JitterBuffer& buffer);
+
 }  // namespace prescient::net
