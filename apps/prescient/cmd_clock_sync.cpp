@@ -49,7 +49,9 @@ void register_clock_sync(CLI::App& app) {
   cmd->add_option("--drift-ppm", a->drift_ppm, "probing side: make the local clock run this much fast [ppm]")
       ->check(CLI::Range(-10000.0, 10000.0))
       ->capture_default_str();
-  cmd->add_option("--rate-hz", a->rate_hz, "exchanges per second")->check(CLI::Range(0.1, 1000.0))->capture_default_str();
+  cmd->add_option("--rate-hz", a->rate_hz, "exchanges per second")
+      ->check(CLI::Range(0.1, 1000.0))
+      ->capture_default_str();
   cmd->add_option("--duration", a->duration_s, "probe for this long [s]")
       ->check(CLI::Range(0.1, 86400.0))
       ->capture_default_str();
@@ -91,13 +93,16 @@ void register_clock_sync(CLI::App& app) {
       const std::int64_t now = steady.now_ns();
       return double(client.mapping().to_remote(clock.at_base(now)) - now) * 1e-6;
     };
-    while (!g_sync_stop.load() && std::chrono::steady_clock::now() - start < std::chrono::duration<double>(a->duration_s)) {
+    const auto duration = std::chrono::duration<double>(a->duration_s);
+    while (!g_sync_stop.load() && std::chrono::steady_clock::now() - start < duration) {
       ++exchanges;
       if (client.exchange(socket, *server, std::chrono::milliseconds(500))) ++samples;
       if (std::chrono::steady_clock::now() >= next_print && samples > 0) {
         next_print += std::chrono::seconds(1);
         const net::ClockMapping& m = client.mapping();
-        std::fprintf(stderr, "clock-sync: %3d samples  offset %+.6f s  drift %+8.2f ppm  min delay %.3f ms  error %+.4f ms\n",
+        std::fprintf(stderr,
+                     "clock-sync: %3d samples  offset %+.6f s  drift %+8.2f ppm  min delay %.3f ms  "
+                     "error %+.4f ms\n",
                      samples, m.offset_ns * 1e-9, m.drift * 1e6, double(client.estimator().min_delay_ns()) * 1e-6,
                      error_ms());
       }

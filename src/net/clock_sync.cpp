@@ -62,7 +62,7 @@ void ClockSyncEstimator::refit() {
   std::nth_element(order_.begin(), order_.begin() + (keep - 1), order_.begin() + count_,
                    [&](int a, int b) { return delay(a) < delay(b); });
   // centred least squares of offset against local time, relative to the newest sample (doubles keep ns exactly
-  // over the spans involved)
+  // over the spans involved); a two-parameter line in closed form, no solver needed
   const std::int64_t origin = ring_[std::size_t((next_ + config_.window - 1) % config_.window)].midpoint_ns();
   double sx = 0.0, sy = 0.0, min_x = 0.0, max_x = 0.0;
   for (int k = 0; k < keep; ++k) {

@@ -1,4 +1,4 @@
-// net/command_packet.cpp: framing, encode and checked decode of command and state packets; the replay window.
+// net/command_packet.cpp: encode and checked decode of command, state and link-report packets; the replay window.
 #include "prescient/net/command_packet.hpp"
 
 #include <algorithm>

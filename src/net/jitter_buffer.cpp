@@ -57,7 +57,9 @@ JitterPush JitterBuffer::push(std::uint64_t sequence, std::int64_t remote_stamp_
   const auto free_slot = std::find_if(slots_.begin(), slots_.end(), [](const Slot& s) { return !s.held; });
   const std::size_t index = std::size_t(free_slot - slots_.begin());
   *free_slot = Slot{true, sequence, remote_stamp_ns, arrival_ns, playout, payload.size()};
-  if (!payload.empty()) std::memcpy(storage_.data() + index * config_.max_payload_bytes, payload.data(), payload.size());
+  if (!payload.empty()) {
+    std::memcpy(storage_.data() + index * config_.max_payload_bytes, payload.data(), payload.size());
+  }
   ++occupancy_;
   stats_.max_occupancy = std::max(stats_.max_occupancy, occupancy_);
   stats_.transit_s.add(double(arrival_ns - local_stamp) * 1e-9);

@@ -222,7 +222,8 @@ void Relay::run(const std::atomic<bool>& stop, double duration_s, bool flush,
   constexpr std::int64_t kMaxWaitNs = 50'000'000;  // the stop flag is looked at every 50 ms at least
   std::int64_t next_progress_ns = start_ns_ + 1'000'000'000;
   const bool forging = config_.link.forge_rate_hz > 0.0;
-  const std::int64_t forge_period_ns = forging ? std::max<std::int64_t>(1, std::llround(1e9 / config_.link.forge_rate_hz)) : 0;
+  const std::int64_t forge_period_ns =
+      forging ? std::max<std::int64_t>(1, std::llround(1e9 / config_.link.forge_rate_hz)) : 0;
   std::int64_t next_forge_ns = start_ns_ + forge_period_ns;
   while (!stop.load(std::memory_order_relaxed)) {
     std::int64_t now = steady_ns();

@@ -1,6 +1,7 @@
-// net/allocation_test.cpp: the link layer's per-packet calls (encode, decode with replay window and HMAC, clock-sync
-// fit, jitter buffer push/pop, link draws) allocate nothing once built; HMAC's are OpenSSL's, counted. malloc and friends are interposed (glibc's
-// __libc_* do the work), which also counts libstdc++'s operator new and OpenSSL's own allocations; not under
+// net/allocation_test.cpp: the link layer's per-packet calls (encode, decode with replay window, clock-sync fit,
+// jitter buffer push/pop, link draws) allocate nothing once built; HMAC's allocations are OpenSSL's, counted.
+// malloc and friends are interposed (glibc's __libc_* do the work), which also counts libstdc++'s operator new and
+// OpenSSL's own allocations; not under
 // AddressSanitizer, which owns malloc.
 #include <gtest/gtest.h>
 

@@ -146,7 +146,9 @@ TEST(JitterBuffer, DropsDuplicatesOverflowAndOversizedPayloads) {
 TEST(JitterBuffer, UsesTheClockMappingAndShowsLatencyCreepWhenItGoesStale) {
   // the robot's clock is 3 s behind the operator's and runs 200 ppm slow; frames take 40 ms
   const double drift = -200e-6;
-  const auto robot_at = [&](std::int64_t local) { return local - 3'000'000'000LL + std::llround(drift * double(local)); };
+  const auto robot_at = [&](std::int64_t local) {
+    return local - 3'000'000'000LL + std::llround(drift * double(local));
+  };
   std::vector<Arrival> arrivals;
   for (int i = 0; i < 6000; ++i) {  // 60 s at 100 Hz
     const std::int64_t sent_local = 1'000'000'000LL + std::int64_t(i) * 10 * kMs;

@@ -1,5 +1,5 @@
-// net/command_packet.hpp: the link's binary packets (operator command, robot state), versioned, little-endian,
-// optionally HMAC-SHA256 authenticated, decoded with bounds checks into statuses; and the replay window.
+// net/command_packet.hpp: the link's binary packets (operator command, robot state, link report), versioned and
+// little-endian, optionally HMAC-SHA256 authenticated, decoded with bounds checks into statuses; and the replay window.
 //
 // Every packet: [magic u32][version u8][flags u8][count u16][kind's fixed fields][count x f64][HMAC-SHA256, 32]
 // (offsets in bytes, all little-endian). flags bit 0: an HMAC tag follows, over every byte before it. A packet's
@@ -100,7 +100,8 @@ struct LinkReport {
 };
 
 // sequence numbers already accepted: the newest one and a bitmap of the kWindow before it (IPsec-style sliding
-// window, RFC 4303 3.4.3). No allocation.
+// window, RFC 4303 3.4.3). No allocation. Hand-written: no Debian library offers one outside a whole IPsec/DTLS
+// stack (OpenSSL's DTLS window is internal to its record layer).
 class ReplayWindow {
  public:
   static constexpr std::uint64_t kWindow = 1024;

@@ -8,6 +8,8 @@
 //   pop_due(now)          -> the held frame with the earliest playout time <= now
 // The backward delay the operator sees is then tau_b,D + d whatever the jitter (as long as it stays under d): the
 // value the robot anticipates (S9 with the jitter buffer's K = d). Fixed storage, no allocation after construction.
+// Hand-written rather than GStreamer's rtpjitterbuffer: the state stream is not RTP, and this one maps stamps
+// through the link's clock sync and reports the latency it adds (the video's own buffer stays GStreamer's).
 #pragma once
 
 #include <cstddef>

@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <span>
 
+// hand-written: C++20 has std::endian but no std::byteswap (C++23), and these shift loops compile to single moves
 namespace prescient::net::wire {
 
 // every integer and double of a link packet is little-endian, written byte by byte (independent of the host)
