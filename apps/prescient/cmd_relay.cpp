@@ -77,7 +77,7 @@ void print_direction(const char* name, const net::DirectionReport& d) {
 
 void register_relay(CLI::App& app) {
   struct Args {
-    std::string listen_op = "0", to_robot, listen_robot = "0", to_op, report;
+    std::string listen_op = "0", to_robot, listen_robot = "0", to_op, report, trace;
     double tau_f_s = 0.75, sigma_s = -1.0, loss = 0.0, dup = 0.0, tau_b_s = -1.0, duration_s = 0.0, forge_hz = 0.0;
     std::vector<std::string> outages;
     std::uint64_t seed = 1;
@@ -139,6 +139,8 @@ void register_relay(CLI::App& app) {
       ->check(CLI::Range(64, 65507))
       ->capture_default_str();
   cmd->add_option("--report", a->report, "write the JSON report (configuration, counts, delay statistics) here");
+  cmd->add_option("--trace", a->trace, "write every datagram's fate as CSV here (direction, arrival_index, kind, "
+                                       "sequence, bytes, fate, received_s, release_s, sent_s)");
   cmd->add_flag("--quiet", a->quiet, "no progress lines");
   cmd->callback([a] {
     net::RelayConfig config;
@@ -156,6 +158,7 @@ void register_relay(CLI::App& app) {
     config.link.seed = a->seed;
     config.link.forge_rate_hz = a->forge_hz;
     config.pool_slots = a->pool;
+    config.trace_path = a->trace;
     config.slot_bytes = static_cast<std::size_t>(a->max_datagram);
     net::Relay relay(config);
     std::fprintf(stderr,

@@ -13,6 +13,7 @@
 #include <cstring>
 #include <system_error>
 
+#include "prescient/core/error.hpp"
 #include "prescient/net/clock_sync.hpp"
 #include "prescient/net/command_packet.hpp"
 #include "prescient/net/hmac.hpp"
@@ -114,6 +115,36 @@ Relay::Relay(const RelayConfig& config)
   // a long delay queues many datagrams in the kernel before the relay reads them: ask for room
   operator_socket_.set_receive_buffer_bytes(4 << 20);
   robot_socket_.set_receive_buffer_bytes(4 << 20);
+  if (!config_.trace_path.empty()) {
+    trace_.reset(std::fopen(config_.trace_path.c_str(), "w"));
+    if (!trace_) {
+      throw core::InputError(config_.trace_path, std::string("cannot write the trace: ") + std::strerror(errno));
+    }
+    std::fputs("direction,arrival_index,kind,sequence,bytes,fate,received_s,release_s,sent_s\n", trace_.get());
+  }
+}
+
+void Relay::trace(bool forward, std::uint64_t arrival_index, std::span<const std::uint8_t> datagram, const char* fate,
+                  std::int64_t received_ns, std::int64_t release_ns, std::int64_t sent_ns) {
+  if (!trace_) return;
+  const char* kind = "other";
+  bool has_sequence = datagram.size() >= 16;
+  const std::uint32_t magic = datagram.size() >= 4 ? wire::get_u32(datagram, 0) : 0;
+  if (magic == kCommandMagic) kind = "command";
+  else if (magic == kStateMagic) kind = "state";
+  else if (magic == kLinkReportMagic) kind = "link_report";
+  else if (magic == kSyncRequestMagic) kind = "sync_request";
+  else if (magic == kSyncResponseMagic) kind = "sync_response";
+  else has_sequence = false;
+  const auto seconds = [&](std::int64_t t) { return double(t - start_ns_) * 1e-9; };
+  std::fprintf(trace_.get(), "%s,%llu,%s,", forward ? "forward" : "backward",
+               static_cast<unsigned long long>(arrival_index), kind);
+  if (has_sequence) std::fprintf(trace_.get(), "%llu", static_cast<unsigned long long>(wire::get_u64(datagram, 8)));
+  std::fprintf(trace_.get(), ",%zu,%s,%.6f,", datagram.size(), fate, seconds(received_ns));
+  if (release_ns != 0) std::fprintf(trace_.get(), "%.6f", seconds(release_ns));
+  std::fputc(',', trace_.get());
+  if (sent_ns != 0) std::fprintf(trace_.get(), "%.6f", seconds(sent_ns));
+  std::fputc('\n', trace_.get());
 }
 
 void Relay::schedule(std::span<const std::uint8_t> datagram, bool forward, std::int64_t now_ns) {
@@ -127,21 +158,29 @@ void Relay::schedule(std::span<const std::uint8_t> datagram, bool forward, std::
   if (sync) ++d.sync_packets;
   if (datagram.size() > config_.slot_bytes) {
     ++d.oversized;
+    trace(forward, arrival, datagram, "oversized", now_ns, 0, 0);
     return;
   }
-  if (fate.in_outage) ++d.outage_dropped;
-  if (fate.lost) ++d.lost;
+  if (fate.in_outage) {
+    ++d.outage_dropped;
+    trace(forward, arrival, datagram, "outage", now_ns, 0, 0);
+  }
+  if (fate.lost) {
+    ++d.lost;
+    trace(forward, arrival, datagram, "lost", now_ns, 0, 0);
+  }
   if (fate.copies == 2) ++d.duplicated;
   for (int c = 0; c < fate.copies; ++c) {
     if (free_slots_.empty()) {
       ++d.pool_full;
+      trace(forward, arrival, datagram, "pool_full", now_ns, 0, 0);
       continue;
     }
     const int slot = free_slots_.back();
     free_slots_.pop_back();
     std::memcpy(pool_.data() + std::size_t(slot) * config_.slot_bytes, datagram.data(), datagram.size());
     const std::int64_t release = now_ns + std::llround(fate.delay_s[c] * 1e9);
-    queue_.push(InFlight{release, order_++, arrival, slot, std::uint32_t(datagram.size()), forward, sync});
+    queue_.push(InFlight{release, order_++, arrival, now_ns, slot, std::uint32_t(datagram.size()), forward, sync});
     if (!sync) d.delay_s.add(fate.delay_s[c]);
   }
   report_.max_in_flight = std::max<std::uint64_t>(report_.max_in_flight, queue_.size());
@@ -194,16 +233,20 @@ void Relay::release(const InFlight& item, std::int64_t now_ns) {
   const std::span<const std::uint8_t> datagram(pool_.data() + std::size_t(item.slot) * config_.slot_bytes,
                                                item.size);
   const Endpoint to = item.forward ? config_.to_robot : operator_address_;
+  const char* fate = "sent";
   if (!item.forward && to.port == 0) {
     ++d.no_destination;
+    fate = "no_destination";
   } else {
     try {
       (item.forward ? robot_socket_ : operator_socket_).send_to(datagram, to);
       ++d.sent;
     } catch (const std::system_error&) {
       ++d.send_errors;  // e.g. no route: counted, the relay goes on
+      fate = "send_error";
     }
   }
+  trace(item.forward, item.arrival_index, datagram, fate, item.received_ns, item.release_ns, steady_ns());
   if (released_any_[dir] && item.arrival_index < newest_released_[dir]) ++d.reordered;
   newest_released_[dir] = released_any_[dir] ? std::max(newest_released_[dir], item.arrival_index) : item.arrival_index;
   released_any_[dir] = true;
@@ -216,6 +259,7 @@ void Relay::run(const std::atomic<bool>& stop, double duration_s, bool flush,
   // the kernel may defer a timer wake-up by this thread's slack (50 us by default): ask for 1 us
   ::prctl(PR_SET_TIMERSLACK, 1000UL, 0UL, 0UL, 0UL);
   start_ns_ = steady_ns();
+  report_.start_steady_ns = start_ns_;
   const std::int64_t end_ns = duration_s > 0.0 ? start_ns_ + std::llround(duration_s * 1e9) : INT64_MAX;
   std::array<pollfd, 2> fds{pollfd{operator_socket_.native_handle(), POLLIN, 0},
                             pollfd{robot_socket_.native_handle(), POLLIN, 0}};
@@ -269,6 +313,7 @@ void Relay::run(const std::atomic<bool>& stop, double duration_s, bool flush,
     }
   }
   report_.elapsed_s = double(steady_ns() - start_ns_) * 1e-9;
+  if (trace_) std::fflush(trace_.get());
 }
 
 nlohmann::json to_json(const RelayReport& report, const RelayConfig& config) {
@@ -290,6 +335,7 @@ nlohmann::json to_json(const RelayReport& report, const RelayConfig& config) {
             {"seed", l.seed},
             {"forge_rate_hz", l.forge_rate_hz}}},
           {"elapsed_s", report.elapsed_s},
+          {"start_steady_ns", report.start_steady_ns},
           {"max_in_flight", report.max_in_flight},
           {"forward", direction_json(report.forward)},
           {"backward", direction_json(report.backward)}};

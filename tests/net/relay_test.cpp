@@ -4,12 +4,16 @@
 #include "prescient/net/relay.hpp"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
 #include <map>
 #include <numeric>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -218,6 +222,8 @@ TEST(RelayLoopback, BackwardDelayIsConstantOutagesDropAndSyncCrossesUndelayed) {
   config.link.forward_delay_s = 0.5;
   config.link.backward_delay_s = 0.1;
   config.link.outages = {{0.3, 0.2}};
+  config.trace_path = (std::filesystem::temp_directory_path() /
+                       ("prescient_relay_trace_" + std::to_string(::getpid()) + ".csv")).string();
   Relay relay(config);
   std::atomic<bool> stop{false};
   std::thread relay_thread([&] { relay.run(stop); });
@@ -281,6 +287,29 @@ TEST(RelayLoopback, BackwardDelayIsConstantOutagesDropAndSyncCrossesUndelayed) {
   EXPECT_NEAR(delay.mean, 0.1, 2 * kLatenessBound_s);
   EXPECT_LT(delay.std(), 2 * kLatenessBound_s);
   EXPECT_EQ(relay.report().forward.sync_packets, 1u);
+  // the trace: one line per datagram (the sync request, then the 80 state frames), fates as counted
+  std::ifstream trace(config.trace_path);
+  std::string line;
+  std::getline(trace, line);
+  EXPECT_EQ(line, "direction,arrival_index,kind,sequence,bytes,fate,received_s,release_s,sent_s");
+  int lines = 0, outage_lines = 0, sent_states = 0;
+  while (std::getline(trace, line)) {
+    ++lines;
+    outage_lines += line.find(",outage,") != std::string::npos;
+    if (line.rfind("backward,", 0) == 0 && line.find(",state,") != std::string::npos &&
+        line.find(",sent,") != std::string::npos) {
+      ++sent_states;
+      // release_s - received_s = tau_b
+      const std::size_t sent_at = line.find(",sent,") + 6;
+      const double received_s = std::stod(line.substr(sent_at));
+      const double release_s = std::stod(line.substr(line.find(',', sent_at) + 1));
+      EXPECT_NEAR(release_s - received_s, 0.1, 1e-5) << line;
+    }
+  }
+  EXPECT_EQ(lines, 81);
+  EXPECT_EQ(std::uint64_t(outage_lines), relay.report().backward.outage_dropped);
+  EXPECT_EQ(std::size_t(sent_states), got.size());
+  std::filesystem::remove(config.trace_path);
   const nlohmann::json j = to_json(relay.report(), config);
   EXPECT_EQ(j["backward"]["received"], 80);
   EXPECT_EQ(j["config"]["outages"][0]["length_s"], 0.2);

@@ -13,7 +13,9 @@
 #include <atomic>
 #include <cstddef>
 #include <cstdint>
+#include <cstdio>
 #include <functional>
+#include <memory>
 #include <queue>
 #include <string>
 #include <vector>
@@ -85,6 +87,11 @@ struct RelayConfig {
   Endpoint listen_robot{kLoopbackAddress, 0};
   Endpoint to_operator;          // port 0: the source of the latest operator datagram
   LinkConfig link;
+  // a CSV of every datagram's fate, written as the relay goes (empty: none): direction, arrival_index, kind
+  // (command / state / link_report / sync_request / sync_response / other), sequence (of prescient packets,
+  // unverified), bytes, fate (sent / lost / outage / oversized / pool_full / no_destination / send_error),
+  // received_s, release_s, sent_s (steady clock since the relay started; start_steady_ns in the JSON report)
+  std::string trace_path;
   int pool_slots = 8192;         // datagrams in flight at most
   std::size_t slot_bytes = 2048; // largest datagram relayed; longer ones are counted and dropped
 };
@@ -109,6 +116,7 @@ struct DirectionReport {
 
 struct RelayReport {
   double elapsed_s = 0.0;
+  std::int64_t start_steady_ns = 0;  // the relay's start on this machine's steady clock (CLOCK_MONOTONIC)
   DirectionReport forward, backward;
   std::uint64_t max_in_flight = 0;
 };
@@ -137,6 +145,7 @@ class Relay {
     std::int64_t release_ns;
     std::uint64_t order;          // tie-break: FIFO among equal release times
     std::uint64_t arrival_index;  // per direction
+    std::int64_t received_ns;
     int slot;
     std::uint32_t size;
     bool forward;
@@ -150,6 +159,8 @@ class Relay {
   void release(const InFlight& item, std::int64_t now_ns);
   void remember_command(std::span<const std::uint8_t> datagram);
   void inject_forged();
+  void trace(bool forward, std::uint64_t arrival_index, std::span<const std::uint8_t> datagram, const char* fate,
+             std::int64_t received_ns, std::int64_t release_ns, std::int64_t sent_ns);
 
   RelayConfig config_;
   LinkEmulator link_;
@@ -167,6 +178,7 @@ class Relay {
   std::uint64_t last_command_sequence_ = 0;
   std::int64_t last_command_stamp_ns_ = 0;
   int last_command_count_ = 16;
+  std::unique_ptr<std::FILE, int (*)(std::FILE*)> trace_{nullptr, &std::fclose};
   RelayReport report_;
 };
 
