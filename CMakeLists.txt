@@ -76,11 +76,12 @@ prescient_module(compensate DEPS prescient_promp)
 prescient_module(eval DEPS prescient_compensate)
 prescient_module(retarget DEPS prescient_core)
 prescient_module(generate DEPS prescient_retarget prescient_core)
-prescient_module(wbc DEPS prescient_core)
 # sim opens libEGL / libOSMesa at run time (src/sim/camera.cpp says why): it needs their headers and libdl, not their libraries
 find_path(PRESCIENT_EGL_INCLUDE_DIR EGL/egl.h REQUIRED)
 find_path(PRESCIENT_OSMESA_INCLUDE_DIR GL/osmesa.h REQUIRED)
 prescient_module(sim DEPS prescient_core mujoco::mujoco Eigen3::Eigen ${CMAKE_DL_LIBS})
+# wbc: the QP solver and the whole-body controller, whose kinematics are MuJoCo's (the plant's model)
+prescient_module(wbc DEPS prescient_core prescient_sim)
 
 # the umbrella library
 add_library(prescient INTERFACE)

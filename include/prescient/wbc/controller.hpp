@@ -1,0 +1,166 @@
+// wbc/controller.hpp: the whole-body controller of the paper's eq. S1 (Supplementary I-B): one QP per 100 Hz tick.
+//
+// Variables: the 38 generalised velocities of the model in MuJoCo's dof order (the floating base's linear velocity
+// in the world frame and angular velocity in the pelvis frame, then the 32 joints). Per tick, with e = reference -
+// current and the feedback rate k = config.task_gain_per_s, every task asks for v* = v_ref + k e:
+//   cost     Σ w_i |J_i q̇ - v*_i|² + Σ w_j (q̇_j - q̇*_j)² + ε |q̇|²
+//            hands (w = 1), waist height (0.65), head posture (neck, 1), torso posture (0.72), elbow and wrist
+//            postures (shoulder yaw, elbow, the three wrist joints, 0.11) as S1; ours: the CoM y (see below) and
+//            the pelvis orientation (a small weight, so the legs squat under an upright pelvis rather than tilt it)
+//   equality the CoM x velocity (S1's CoM x position, its reference clamped into the support polygon) and both
+//            sole frames' 6-D velocities (the feet poses kept at their reset poses)
+//   bounds   joint velocities within ±config.velocity_limit_rad_s and the joint limits over the next tick
+//   rows     the ZMP inside the support polygon, in its quasi-static form: the CoM ground projection after the tick
+//            stays inside the rectangle spanned by the two foot contact boxes (shrunk by support_margin_m). With
+//            the CoM x an equality, only the y side is a row of its own; the CoM y is a cost term (w_com_y) so the
+//            hands can use lateral sway within the polygon. The quasi-static form ignores the CoM acceleration
+//            term of the ZMP (z/g · c̈), which is below 2 mm for the shipped motions at 100 Hz (see README).
+// Kinematics (site, body and CoM Jacobians) come from MuJoCo on the controller's own mjData of the plant's model,
+// holding the commanded configuration: as OpenSOT on iCub, the IK integrates its own commanded joints and floating
+// base (q ← q ⊕ q̇ dt, mj_integratePos) and sends the joints to the position-controlled robot, so the measured state
+// never feeds back into the QP and the feet constraints hold exactly in the model.
+#pragma once
+
+#include <mujoco/mujoco.h>
+
+#include <Eigen/Core>
+#include <array>
+#include <cstdint>
+#include <memory>
+
+#include "prescient/sim/plant.hpp"
+#include "prescient/wbc/qp.hpp"
+
+namespace prescient::wbc {
+
+// the fixed parameters of the controller
+struct ControllerConfig {
+  double period_s = 0.01;  // the control period: 100 Hz (paper, Supplementary I-B)
+  // the weights of S1 (Supplementary I-B)
+  double w_hands = 1.0;
+  double w_waist_height = 0.65;
+  double w_head = 1.0;
+  double w_torso = 0.72;
+  double w_arms = 0.11;
+  // ours (not in the paper's list): the CoM y, and the pelvis orientation
+  double w_com_y = 1.0;
+  double w_waist_orientation = 0.1;
+  double regularisation = 1e-4;  // ε, makes H positive definite (the C q̇ of S1 is zero)
+  double task_gain_per_s = 20.0;  // k: share of a task error corrected per second
+  double max_hand_speed_m_s = 0.8;  // caps |v*| of the hands: a reference jump moves them at this speed (the
+                                    // retargeted hands peak near 0.55 m/s; at 1.5 m/s a 10 cm step shakes the
+                                    // robot enough to slide its feet by 4 mm)
+  double max_com_speed_m_s = 0.15;  // caps the CoM x/y targets (keeps the CoM equality inside the joint speeds)
+  double max_waist_speed_m_s = 0.3;
+  double support_margin_m = 0.02;   // the support polygon shrunk by this much on every side
+  double joint_limit_margin_rad = 0.005;
+  // joint speed limits [rad/s]: the legs from the iCub model (hip pitch 5.10, others 7.64); torso, neck and arms
+  // have placeholder values there (50000), so ours: 3 rad/s
+  sim::JointVector velocity_limit_rad_s = default_velocity_limits();
+  QpOptions qp = default_qp_options();
+
+  static sim::JointVector default_velocity_limits();
+  // warm start on, a 2 ms time budget
+  static QpOptions default_qp_options();
+};
+
+// one reference sample (robot frame = world frame, m and rad), and the rates of change of its values (feed-forward;
+// zero holds the values)
+struct ControlReference {
+  Eigen::Vector2d com_xy_m = Eigen::Vector2d::Zero();     // CoM ground projection
+  double waist_z_m = 0.0;                                 // height of the pelvis (root_link origin)
+  Eigen::Vector3d right_hand_m = Eigen::Vector3d::Zero();  // palm sites
+  Eigen::Vector3d left_hand_m = Eigen::Vector3d::Zero();
+  sim::JointVector posture_rad = sim::JointVector::Zero();  // sim::kJointNames order; only the posture joints are read
+  Eigen::Vector2d com_xy_m_s = Eigen::Vector2d::Zero();
+  double waist_z_m_s = 0.0;
+  Eigen::Vector3d right_hand_m_s = Eigen::Vector3d::Zero();
+  Eigen::Vector3d left_hand_m_s = Eigen::Vector3d::Zero();
+  sim::JointVector posture_rad_s = sim::JointVector::Zero();
+
+  // every value finite
+  bool all_finite() const;
+};
+
+// how a tick ended
+enum class ControlStatus : std::uint8_t {
+  kOk,                 // solved: the command moved by the optimum q̇ · dt
+  kRejectedNonFinite,  // the reference held NaN or inf: nothing changed, the last command stays
+  kQpFailed,           // the QP did not end optimal (see counters().last_qp_status): the last command stays
+  kNonFiniteSolution,  // the optimum or the integrated configuration was not finite: the last command stays
+};
+
+// the status as a word
+const char* to_string(ControlStatus status);
+
+// what the controller has done since its last reset
+struct ControllerCounters {
+  std::int64_t ticks = 0;
+  std::int64_t ok = 0;
+  std::int64_t rejected_references = 0;
+  std::int64_t qp_failures = 0;
+  std::int64_t non_finite_solutions = 0;
+  QpStatus last_qp_failure = QpStatus::kOptimal;  // the status of the last failed solve
+};
+
+// an axis-aligned support rectangle in the world frame (the two feet are parallel to x at their reset poses)
+struct SupportPolygon {
+  Eigen::Vector2d min_xy_m = Eigen::Vector2d::Zero();
+  Eigen::Vector2d max_xy_m = Eigen::Vector2d::Zero();
+  // signed distance of a ground point to the nearest edge: > 0 inside, < 0 outside
+  double margin_m(const Eigen::Vector2d& point_xy_m) const;
+};
+
+// the controller: const configuration, its own MuJoCo data (the commanded state) and a preallocated QP.
+// step() allocates nothing and never throws. Not copyable (owns an mjData), movable.
+class WholeBodyController {
+ public:
+  // [in] model: the plant's model (must outlive the controller; needs the 32 joints, a free root joint on
+  // `root_link`, the sites r_hand_site, l_hand_site, r_sole, l_sole and the geoms l_foot_contact, r_foot_contact).
+  // Throws std::invalid_argument naming what is missing. The commanded state starts at the model's home keyframe.
+  explicit WholeBodyController(const mjModel& model, ControllerConfig config = {});
+  ~WholeBodyController();
+  WholeBodyController(const WholeBodyController&) = delete;
+  WholeBodyController& operator=(const WholeBodyController&) = delete;
+  WholeBodyController(WholeBodyController&&) noexcept;
+  WholeBodyController& operator=(WholeBodyController&&) noexcept;
+
+  // restarts from a configuration (a plant's qpos, nq values): the feet targets, the support polygon and the pelvis
+  // orientation target are taken there; clears the counters and the QP's warm start
+  void reset(const mjData& plant_data);
+
+  // one 100 Hz tick: builds and solves the QP for the reference, integrates q̇ over period_s. On anything but
+  // kOk the commanded state and joint command stay as they were.
+  ControlStatus step(const ControlReference& reference);
+
+  // the joint position targets for the plant [rad], kJointNames order
+  const sim::JointVector& joint_command_rad() const { return q_command_rad_; }
+  // a reference that holds the commanded state where it is (hands, waist, CoM there, posture = commanded joints)
+  ControlReference hold_reference() const;
+
+  // the last QP built (problem: n = nv, m = rows) and its result (x valid when the last status was kOk)
+  const QpProblem& problem() const { return problem_; }
+  const QpResult& result() const { return result_; }
+  const ControllerCounters& counters() const { return counters_; }
+  const ControllerConfig& config() const { return config_; }
+  const SupportPolygon& support_polygon() const { return support_; }
+
+  // the commanded state's kinematics (MuJoCo, the controller's data)
+  Eigen::Vector3d com_m() const;
+  Eigen::Vector3d hand_m(sim::Side side) const;
+  double waist_z_m() const;
+  sim::Pose sole_pose(sim::Side side) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+  ControllerConfig config_;
+  QpProblem problem_;
+  QpWorkspace workspace_;
+  QpResult result_;
+  ControllerCounters counters_;
+  SupportPolygon support_;
+  sim::JointVector q_command_rad_ = sim::JointVector::Zero();
+};
+
+}  // namespace prescient::wbc
