@@ -17,9 +17,9 @@ using RowJacobian = Eigen::Matrix<double, 3, Eigen::Dynamic, Eigen::RowMajor>;  
 // rows of the QP's A, in order
 constexpr int kRowLeftFoot = 0;    // 6 rows: l_sole linear, angular velocity (equality)
 constexpr int kRowRightFoot = 6;   // 6 rows: r_sole (equality)
-constexpr int kRowComX = 12;       // CoM x velocity (equality)
-constexpr int kRowComY = 13;       // CoM y after the tick inside the support polygon (inequality)
-constexpr int kRowCount = 14;
+constexpr int kRowCom = 12;        // 2 rows: CoM x, y velocity (equality)
+constexpr int kRowZmp = 14;        // 2 rows: ZMP x, y after the tick inside the support polygon (inequality)
+constexpr int kRowCount = 16;
 
 int require(const mjModel& m, mjtObj type, const char* name, const char* what) {
   const int id = mj_name2id(&m, type, name);
@@ -311,7 +311,8 @@ ControlStatus WholeBodyController::step(const ControlReference& ref) {
   add_posture(s.torso, config_.w_torso);
   add_posture(s.arms, config_.w_arms);
 
-  // the CoM: x an equality, y a cost term and a row inside the support polygon
+  // the CoM: its ground projection an equality (the reference clamped into the shrunk polygon, the speed capped),
+  // and the ZMP inside the polygon in its quasi-static form, the CoM projection after the tick: c + dt J q̇
   mj_jacSubtreeCom(&m, s.data, s.jac_com.data(), s.root_body);
   const Eigen::Vector3d com = s.com_m();
   const Eigen::Vector2d lo = support_.min_xy_m.array() + config_.support_margin_m;
@@ -319,12 +320,13 @@ ControlStatus WholeBodyController::step(const ControlReference& ref) {
   const Eigen::Vector2d com_target = ref.com_xy_m.cwiseMax(lo).cwiseMin(hi);
   Eigen::Vector2d com_rate = ref.com_xy_m_s + k * (com_target - com.head<2>());
   com_rate = com_rate.cwiseMax(-config_.max_com_speed_m_s).cwiseMin(config_.max_com_speed_m_s);
-  add_task(s.jac_com.row(1), Eigen::Matrix<double, 1, 1>(com_rate.y()), config_.w_com_y);
-  p.A.row(kRowComX) = s.jac_com.row(0);
-  p.lbA(kRowComX) = p.ubA(kRowComX) = com_rate.x();
-  p.A.row(kRowComY) = s.jac_com.row(1);
-  p.lbA(kRowComY) = std::min(0.0, (lo.y() - com.y()) / dt);
-  p.ubA(kRowComY) = std::max(0.0, (hi.y() - com.y()) / dt);
+  for (int axis = 0; axis < 2; ++axis) {
+    p.A.row(kRowCom + axis) = s.jac_com.row(axis);
+    p.lbA(kRowCom + axis) = p.ubA(kRowCom + axis) = com_rate(axis);
+    p.A.row(kRowZmp + axis) = dt * s.jac_com.row(axis);
+    p.lbA(kRowZmp + axis) = std::min(0.0, support_.min_xy_m(axis) - com(axis));
+    p.ubA(kRowZmp + axis) = std::max(0.0, support_.max_xy_m(axis) - com(axis));
+  }
 
   // the feet: their 6-D velocities bring them back to (and keep them at) their reset poses
   for (int f = 0; f < 2; ++f) {

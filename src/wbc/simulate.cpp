@@ -43,16 +43,17 @@ double smoothstep_rate(double s) { return 6.0 * s * (1.0 - s); }
 
 UpperBodyGravityCompensation::UpperBodyGravityCompensation(const mjModel& model) {
   std::size_t k = 0;
-  for (int j = 0; j < sim::kJointCount && k < dofs_.size(); ++j) {
+  for (int j = 0; j < sim::kJointCount; ++j) {
     const std::string name(sim::kJointNames[j]);
     if (name.find("hip") != std::string::npos || name.find("knee") != std::string::npos ||
         name.find("ankle") != std::string::npos) {
       continue;
     }
     const int joint = mj_name2id(&model, mjOBJ_JOINT, name.c_str());
-    if (joint < 0) throw core::InputError("model", "no joint '" + name + "' to compensate");
+    if (joint < 0 || k >= dofs_.size()) throw core::InputError("model", "no upper-body joint '" + name + "'");
     dofs_[k++] = model.jnt_dofadr[joint];
   }
+  if (k != dofs_.size()) throw core::InputError("model", "not 20 upper-body joints");
 }
 
 void UpperBodyGravityCompensation::apply(mjData& data) const {
@@ -105,10 +106,11 @@ SimulationReport simulate(const core::Trajectory& reference_in, sim::Plant& plan
   report.reference = core::resample_uniform(reference_in, 1.0 / dt);
   const core::Trajectory& ref = report.reference;
   const int n = ref.n_samples();
-  // rates of change by central differences (one-sided at the ends)
+  // rates of change by central differences over +-rate_window ticks (one-sided at the ends)
   Eigen::MatrixXd rates(n, ref.n_signals());
+  const int w = std::max(1, options.rate_window_ticks);
   for (int i = 0; i < n; ++i) {
-    const int a = std::max(0, i - 1), b = std::min(n - 1, i + 1);
+    const int a = std::max(0, i - w), b = std::min(n - 1, i + w);
     rates.row(i) = (ref.values.row(b) - ref.values.row(a)) / (ref.time_s(b) - ref.time_s(a));
   }
 

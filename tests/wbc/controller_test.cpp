@@ -9,19 +9,20 @@
 
 #include "prescient/sim/plant.hpp"
 #include "prescient/wbc/simulate.hpp"
+#include "wbc/allocation_counter.hpp"
 
 namespace prescient::wbc {
 namespace {
 
 constexpr int kStepsPerTick = 10;  // 1 kHz physics, 100 Hz control
 
-// one control tick on the plant, with the upper body's gravity compensation as `prescient sim` runs it
-ControlStatus tick(WholeBodyController& controller, sim::Plant& plant, const ControlReference& reference) {
+// one control tick on the plant, with the low-level joint control `prescient sim` runs
+ControlStatus tick(WholeBodyController& controller, sim::Plant& plant, const ControlReference& reference,
+                   const UpperBodyGravityCompensation& assist) {
   const ControlStatus status = controller.step(reference);
   plant.set_joint_targets_rad(controller.joint_command_rad());
-  const UpperBodyGravityCompensation compensation(plant.model());
   for (int k = 0; k < kStepsPerTick; ++k) {
-    compensation.apply(plant.data());
+    assist.apply(plant.data());
     plant.step(1);
   }
   return status;
@@ -32,13 +33,14 @@ double horizontal_distance(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
 TEST(WholeBodyController, HoldsHomeForThreeSeconds) {
   sim::Plant plant;
   WholeBodyController controller(plant.model());
+  const UpperBodyGravityCompensation assist(plant.model());
   controller.reset(plant.data());
   const ControlReference hold = controller.hold_reference();
   const sim::JointVector home = plant.home_joint_positions_rad();
   const Eigen::Vector3d l_foot = plant.foot_pose_world(sim::Side::kLeft).position_world_m;
   const Eigen::Vector3d r_foot = plant.foot_pose_world(sim::Side::kRight).position_world_m;
   const Eigen::Vector3d r_hand = controller.hand_m(sim::Side::kRight);
-  for (int i = 0; i < 300; ++i) ASSERT_EQ(tick(controller, plant, hold), ControlStatus::kOk) << "tick " << i;
+  for (int i = 0; i < 300; ++i) ASSERT_EQ(tick(controller, plant, hold, assist), ControlStatus::kOk) << "tick " << i;
   // the command stays at home (the QP's optimum is q̇ = 0 up to the feet corrections)
   EXPECT_LT((controller.joint_command_rad() - home).cwiseAbs().maxCoeff(), 1e-6);
   EXPECT_LT((controller.hand_m(sim::Side::kRight) - r_hand).norm(), 1e-6);
@@ -69,12 +71,13 @@ struct StepErrors {
 StepErrors right_hand_step(const ControllerConfig& config) {
   sim::Plant plant;
   WholeBodyController controller(plant.model(), config);
+  const UpperBodyGravityCompensation assist(plant.model());
   controller.reset(plant.data());
   ControlReference reference = controller.hold_reference();
   const Eigen::Vector3d start = reference.right_hand_m;
   const Eigen::Vector3d r_sole = controller.sole_pose(sim::Side::kRight).position_world_m;
   reference.right_hand_m += Eigen::Vector3d(0.05, -0.03, 0.08);  // 10 cm forward, out and up
-  for (int i = 0; i < 200; ++i) EXPECT_EQ(tick(controller, plant, reference), ControlStatus::kOk) << "tick " << i;
+  for (int i = 0; i < 200; ++i) EXPECT_EQ(tick(controller, plant, reference, assist), ControlStatus::kOk) << "tick " << i;
   const Eigen::Vector3d robot_hand = plant.site_pose_world(plant.site_id("r_hand_site")).position_world_m;
   return {(controller.hand_m(sim::Side::kRight) - reference.right_hand_m).norm(),
           (robot_hand - reference.right_hand_m).norm(), (robot_hand - start).norm(),
@@ -106,11 +109,12 @@ TEST(WholeBodyController, HandStepAgainstHomeArmPosturesStopsWithin2_5cm) {
 TEST(WholeBodyController, LowersTheWaistWithTheFeetFixed) {
   sim::Plant plant;
   WholeBodyController controller(plant.model());
+  const UpperBodyGravityCompensation assist(plant.model());
   controller.reset(plant.data());
   ControlReference reference = controller.hold_reference();
   const Eigen::Vector3d l_sole = controller.sole_pose(sim::Side::kLeft).position_world_m;
   reference.waist_z_m -= 0.08;
-  for (int i = 0; i < 300; ++i) ASSERT_EQ(tick(controller, plant, reference), ControlStatus::kOk) << "tick " << i;
+  for (int i = 0; i < 300; ++i) ASSERT_EQ(tick(controller, plant, reference, assist), ControlStatus::kOk) << "tick " << i;
   EXPECT_NEAR(controller.waist_z_m(), reference.waist_z_m, 0.01);  // the hands, held in place, pull up a little
   EXPECT_LT((controller.sole_pose(sim::Side::kLeft).position_world_m - l_sole).norm(), 1e-5);
   EXPECT_NEAR(controller.com_m().x(), reference.com_xy_m.x(), 1e-4);  // the CoM x equality
@@ -160,6 +164,36 @@ TEST(WholeBodyController, ResetMovesTheFeetTargetsToTheNewPose) {
   EXPECT_NEAR(controller.sole_pose(sim::Side::kLeft).position_world_m.x(),
               plant.foot_pose_world(sim::Side::kLeft).position_world_m.x(), 1e-9);
   EXPECT_EQ(controller.step(controller.hold_reference()), ControlStatus::kOk);
+}
+
+TEST(WholeBodyController, TicksAllocateNothing) {
+  sim::Plant plant;
+  WholeBodyController controller(plant.model());
+  controller.reset(plant.data());
+  ControlReference reference = controller.hold_reference();
+  const ControlReference hold = reference;
+  ControlReference bad = reference;
+  bad.waist_z_m = std::numeric_limits<double>::quiet_NaN();
+  ASSERT_EQ(controller.step(reference), ControlStatus::kOk);
+  const long new_before = wbc_test_new_calls();
+  const long malloc_before = wbc_test_malloc_calls();
+  int ok = 0;
+  for (int i = 0; i < 1000; ++i) {
+    // a moving reference: the hands circle, the waist bobs, so bounds and rows enter and leave the working set
+    const double phase = 0.02 * i;
+    reference.right_hand_m = hold.right_hand_m + 0.06 * Eigen::Vector3d(std::cos(phase) - 1.0, 0.0, std::sin(phase));
+    reference.left_hand_m = hold.left_hand_m + 0.06 * Eigen::Vector3d(std::sin(phase), 0.0, 1.0 - std::cos(phase));
+    reference.waist_z_m = hold.waist_z_m - 0.03 * (1.0 - std::cos(phase));
+    ok += controller.step(reference) == ControlStatus::kOk ? 1 : 0;
+  }
+  controller.step(bad);
+  const long new_calls = wbc_test_new_calls() - new_before;
+  const long malloc_calls = wbc_test_malloc_calls() - malloc_before;
+  EXPECT_EQ(ok, 1000);
+  EXPECT_EQ(new_calls, 0);
+  if (wbc_test_counts_malloc()) {
+    EXPECT_EQ(malloc_calls, 0);  // Eigen allocates with malloc
+  }
 }
 
 }  // namespace

@@ -83,6 +83,17 @@ void free(void* p) noexcept { __libc_free(p); }
 }
 #endif
 
+// the counters, for the allocation tests of the other files of this executable (allocation_counter.hpp)
+long wbc_test_new_calls() { return g_new_calls.load(); }
+long wbc_test_malloc_calls() { return g_malloc_calls.load(); }
+bool wbc_test_counts_malloc() {
+#if defined(PRESCIENT_QP_TEST_COUNTS_MALLOC)
+  return true;
+#else
+  return false;
+#endif
+}
+
 namespace prescient::wbc {
 namespace {
 

@@ -5,16 +5,20 @@
 // current and the feedback rate k = config.task_gain_per_s, every task asks for v* = v_ref + k e:
 //   cost     Σ w_i |J_i q̇ - v*_i|² + Σ w_j (q̇_j - q̇*_j)² + ε |q̇|²
 //            hands (w = 1), waist height (0.65), head posture (neck, 1), torso posture (0.72), elbow and wrist
-//            postures (shoulder yaw, elbow, the three wrist joints, 0.11) as S1; ours: the CoM y (see below) and
-//            the pelvis orientation (a small weight, so the legs squat under an upright pelvis rather than tilt it)
-//   equality the CoM x velocity (S1's CoM x position, its reference clamped into the support polygon) and both
-//            sole frames' 6-D velocities (the feet poses kept at their reset poses)
+//            postures (shoulder yaw, elbow, the three wrist joints, 0.11) as S1; ours: the pelvis orientation (a
+//            small weight, so the legs squat under an upright pelvis rather than tilt it)
+//   equality the CoM ground projection's velocity (S1's CoM x position; ours: the y too, its reference clamped
+//            into the support polygon shrunk by support_margin_m) and both sole frames' 6-D velocities (the feet
+//            poses kept at their reset poses). The CoM y is an equality because we need it for balance: as a cost
+//            term the hands (w = 1) reaching sideways pulled the CoM 9 cm out, to the polygon's edge, where the
+//            position-controlled robot tipped over its foot's edge (box_place_container/1)
 //   bounds   joint velocities within ±config.velocity_limit_rad_s and the joint limits over the next tick
-//   rows     the ZMP inside the support polygon, in its quasi-static form: the CoM ground projection after the tick
-//            stays inside the rectangle spanned by the two foot contact boxes (shrunk by support_margin_m). With
-//            the CoM x an equality, only the y side is a row of its own; the CoM y is a cost term (w_com_y) so the
-//            hands can use lateral sway within the polygon. The quasi-static form ignores the CoM acceleration
-//            term of the ZMP (z/g · c̈), which is below 2 mm for the shipped motions at 100 Hz (see README).
+//   rows     the ZMP inside the support polygon (the rectangle spanned by the two foot contact boxes), in its
+//            quasi-static form: the CoM ground projection after the tick, c + dt J_c q̇. (The linear inverted
+//            pendulum's p = c - (z_c/g) c̈ with c̈ from one 10 ms tick makes every CoM speed change of 1 cm/s a
+//            6 cm ZMP jump: against the CoM equalities it made the QP infeasible at once.) With the CoM targets
+//            clamped into the polygon shrunk by support_margin_m these rows are a guard that does not bind in the
+//            shipped motions; `prescient sim` measures the real centre of pressure from the contact forces.
 // Kinematics (site, body and CoM Jacobians) come from MuJoCo on the controller's own mjData of the plant's model,
 // holding the commanded configuration: as OpenSOT on iCub, the IK integrates its own commanded joints and floating
 // base (q ← q ⊕ q̇ dt, mj_integratePos) and sends the joints to the position-controlled robot, so the measured state
@@ -42,15 +46,15 @@ struct ControllerConfig {
   double w_head = 1.0;
   double w_torso = 0.72;
   double w_arms = 0.11;
-  // ours (not in the paper's list): the CoM y, and the pelvis orientation
-  double w_com_y = 1.0;
+  // ours (not in the paper's list): the pelvis orientation
   double w_waist_orientation = 0.1;
   double regularisation = 1e-4;  // ε, makes H positive definite (the C q̇ of S1 is zero)
-  double task_gain_per_s = 20.0;  // k: share of a task error corrected per second
+  double task_gain_per_s = 20.0;  // k: share of a Cartesian task error corrected per second
   double max_hand_speed_m_s = 0.8;  // caps |v*| of the hands: a reference jump moves them at this speed (the
                                     // retargeted hands peak near 0.55 m/s; at 1.5 m/s a 10 cm step shakes the
                                     // robot enough to slide its feet by 4 mm)
-  double max_com_speed_m_s = 0.15;  // caps the CoM x/y targets (keeps the CoM equality inside the joint speeds)
+  double max_com_speed_m_s = 0.15;  // caps the CoM x/y targets (keeps the CoM equalities inside the joint speeds
+                                    // and the ZMP rows)
   double max_waist_speed_m_s = 0.3;
   double support_margin_m = 0.02;   // the support polygon shrunk by this much on every side
   double joint_limit_margin_rad = 0.005;

@@ -13,9 +13,11 @@
 namespace prescient::wbc {
 
 // the gravity compensation of iCub's low-level joint controllers, for the upper body: the MuJoCo position actuators
-// are pure PD, under which the arms would sag by about 2 cm; this adds, on the torso, neck and arm joints, the bias
-// force (gravity and Coriolis, qfrc_bias of the last step) as qfrc_applied. The legs get none: they carry the body
-// through the floor contacts, which a fixed-base bias force would get wrong.
+// are pure P (plus joint damping), under which the arms would sag by about 2 cm; this adds, on the torso, neck and
+// arm joints, the bias force (gravity and Coriolis, qfrc_bias of the last step) as qfrc_applied. The legs get none:
+// they carry the body through the floor contacts, which a fixed-base bias force would get wrong. (Tried and dropped
+// on the legs: an integral term winds up against the closed chain of the two feet on the floor, the robot fell;
+// a D term on the velocity error made the worst foot slide 27 mm instead of 2.7 mm.)
 class UpperBodyGravityCompensation {
  public:
   explicit UpperBodyGravityCompensation(const mjModel& model);
@@ -52,6 +54,7 @@ struct SimulationOptions {
   double settle_s = 0.3;   // the controller holds home first, the robot settles on its feet
   double lead_in_s = 1.0;  // then the reference moves smoothly from home to the reference's first sample
   double hold_s = 0.5;     // after the last sample the reference holds it
+  int rate_window_ticks = 1;  // the feed-forward rates: central differences over +-this many 10 ms ticks
   bool gravity_compensation = true;  // UpperBodyGravityCompensation on the plant
   double frame_rate_hz = 30.0;  // how often on_frame is called (simulated time)
   // called after every controller tick with its problem and result (e.g. to dump the QPs)

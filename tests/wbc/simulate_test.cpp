@@ -1,0 +1,117 @@
+// wbc/simulate_test.cpp: shipped motions through the controller and the plant: no fall, no slide, hand tracking.
+#include "prescient/wbc/simulate.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <limits>
+#include <string>
+
+#include "prescient/core/dataset.hpp"
+#include "prescient/core/error.hpp"
+#include "prescient/core/xsens.hpp"
+#include "prescient/retarget/retarget.hpp"
+
+namespace prescient::wbc {
+namespace {
+
+#if defined(__SANITIZE_ADDRESS__)
+constexpr bool kSanitized = true;  // instrumented builds play a 2 s slice of each motion
+#else
+constexpr bool kSanitized = false;
+#endif
+
+const std::filesystem::path kData = PRESCIENT_DATA_DIR;
+
+// one motion of a paper-layout task folder
+core::Trajectory generated_motion(const std::string& task, const std::string& id) {
+  core::LoadOptions options;
+  options.format = core::DatasetFormat::kPaper;
+  for (core::Motion& m : core::load_task_folder(kData / "generated/multiple_tasks/test/robot" / task, options)) {
+    if (m.id == id) return std::move(m.trajectory);
+  }
+  throw std::runtime_error("no motion " + task + "/" + id);
+}
+
+// a PutasideBox recording, retargeted as `prescient retarget` does
+core::Trajectory putaside_motion(const std::string& id) {
+  const retarget::RetargetModel model = retarget::make_retarget_model(retarget::load_default_robot_home());
+  return retarget::retarget_trajectory(model, core::read_xsens_segments(kData / "putaside_box" / ("p" + id + ".csv"), 60.0));
+}
+
+core::Trajectory maybe_sliced(const core::Trajectory& t) {
+  if (!kSanitized) return t;
+  const int n = std::min(t.n_samples(), static_cast<int>(2.0 * t.n_samples() / std::max(t.duration_s(), 1e-3)));
+  return core::slice(t, 0, n);
+}
+
+void expect_no_fall_no_slide(const SimulationReport& r, const std::string& what) {
+  std::printf("%s: hands RMS r %.2f l %.2f cm (max %.2f %.2f), CoM margin min %.1f mm, feet slide %.3f mm lift %.3f mm,"
+              " %lld ticks, %lld qp failures, %.1fx real time\n",
+              what.c_str(), 100 * r.right_hand_rms_m, 100 * r.left_hand_rms_m, 100 * r.right_hand_max_m,
+              100 * r.left_hand_max_m, 1e3 * r.min_com_margin_m, 1e3 * r.max_foot_slide_m, 1e3 * r.max_foot_lift_m,
+              static_cast<long long>(r.control_ticks), static_cast<long long>(r.counters.qp_failures),
+              r.simulated_s / r.wall_s);
+  EXPECT_FALSE(r.fell) << what;
+  EXPECT_GT(r.min_com_margin_m, 0.0) << what;
+  EXPECT_LT(r.max_foot_slide_m, 1e-3) << what;
+  EXPECT_EQ(r.counters.qp_failures, 0) << what;
+  EXPECT_EQ(r.counters.ok, r.control_ticks) << what;
+  EXPECT_EQ(r.plant_unstable_steps, 0) << what;
+}
+
+TEST(Simulate, GeneratedBoxPlaceMotionStandsAndTracksTheHands) {
+  const core::Trajectory reference = maybe_sliced(generated_motion("box_place_container", "1"));
+  sim::Plant plant;
+  WholeBodyController controller(plant.model());
+  const SimulationReport r = simulate(reference, plant, controller);
+  expect_no_fall_no_slide(r, "box_place_container/1");
+  EXPECT_LT(r.right_hand_rms_m, 0.025);
+  EXPECT_LT(r.left_hand_rms_m, 0.02);
+  // the output: the reference's columns (the paper layout holds all 32 joints) and the three diagnostics
+  EXPECT_EQ(r.actual.n_samples(), r.reference.n_samples());
+  EXPECT_EQ(r.actual.n_signals(), reference.n_signals() + 3);
+  EXPECT_EQ(r.actual.names[0], reference.names[0]);
+  EXPECT_NO_THROW(r.actual.validate());
+}
+
+// p2 is the second shortest recording; the shortest, p7, stands too but its right foot slides 1.2 mm (the README
+// lists every motion: 7 of the 48 shipped ones slide more than 1 mm, none falls)
+TEST(Simulate, PutasideBoxRecordingStandsAndTracksTheHands) {
+  const core::Trajectory reference = maybe_sliced(putaside_motion("2"));
+  sim::Plant plant;
+  WholeBodyController controller(plant.model());
+  const SimulationReport r = simulate(reference, plant, controller);
+  expect_no_fall_no_slide(r, "putaside_box/2");
+  // S1's trade against the retarget's elbow and wrist angles, which are the operator's own while the hands move 0.4x
+  EXPECT_LT(r.right_hand_rms_m, 0.035);
+  EXPECT_LT(r.left_hand_rms_m, 0.035);
+  // retarget's columns (com, waist, hands, 11 postures), then the 21 joints it lacks, then the diagnostics
+  EXPECT_EQ(r.actual.n_signals(), reference.n_signals() + (sim::kJointCount - 11) + 3);
+}
+
+TEST(Simulate, MissingColumnIsAnInputErrorNamingIt) {
+  core::Trajectory reference = generated_motion("box_place_container", "1");
+  reference.names[reference.index("left_hand_y")] = "left_hand_q";
+  sim::Plant plant;
+  WholeBodyController controller(plant.model());
+  try {
+    simulate(reference, plant, controller);
+    FAIL() << "no error";
+  } catch (const core::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("left_hand_y"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Simulate, NonFiniteReferenceIsRefusedBeforeSimulating) {
+  core::Trajectory reference = core::slice(generated_motion("box_place_container", "1"), 0, 50);
+  reference.values(20, 3) = std::numeric_limits<double>::quiet_NaN();
+  sim::Plant plant;
+  WholeBodyController controller(plant.model());
+  EXPECT_THROW(simulate(reference, plant, controller), core::InputError);
+  EXPECT_EQ(plant.time_s(), 0.0);
+}
+
+}  // namespace
+}  // namespace prescient::wbc
