@@ -135,4 +135,15 @@ if(PRESCIENT_BUILD_TESTS)
   add_test(NAME cli.eval_prediction COMMAND prescient_cli eval prediction "${PRESCIENT_DATA_DIR}/putaside_box"
            --json "${cli_dir}/prediction.json")
   set_tests_properties(cli.eval_prediction PROPERTIES PASS_REGULAR_EXPRESSION "right_hand")
+  # the whole-body controller on the MuJoCo robot: a 4.5 s generated motion, its QPs re-solved by qp-solve
+  add_test(NAME cli.sim COMMAND prescient_cli sim
+           --references "${PRESCIENT_DATA_DIR}/generated/multiple_tasks/test/robot/box_place_container/p1.csv"
+           --out "${cli_dir}/sim" --dump-qp "${cli_dir}/sim/qp.jsonl")
+  set_tests_properties(cli.sim PROPERTIES FIXTURES_SETUP cli_sim PASS_REGULAR_EXPRESSION "box_place_container/1 .* no ")
+  add_test(NAME cli.sim_qp_resolve COMMAND prescient_cli qp-solve "${cli_dir}/sim/qp.jsonl")
+  set_tests_properties(cli.sim_qp_resolve PROPERTIES FIXTURES_REQUIRED cli_sim
+                       PASS_REGULAR_EXPRESSION "max \\|x - x_file\\| warm: ([0-9.]+e-(0[89]|1[0-9])|0\\.000e\\+00)")
+  add_test(NAME cli.sim_refuses_missing_reference COMMAND prescient_cli sim --references "${cli_dir}/absent.csv"
+           --out "${cli_dir}/sim_absent")
+  set_tests_properties(cli.sim_refuses_missing_reference PROPERTIES WILL_FAIL TRUE)
 endif()

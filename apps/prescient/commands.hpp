@@ -17,6 +17,7 @@ void register_mocap_receive(CLI::App& app);
 void register_retarget(CLI::App& app);
 void register_generate(CLI::App& app);
 void register_plot(CLI::App& app);
+void register_sim(CLI::App& app);
 // further subcommands register here
 
 }  // namespace prescient::cli

@@ -27,6 +27,7 @@ int main(int argc, char** argv) {
   prescient::cli::register_mocap_stream(app);
   prescient::cli::register_mocap_receive(app);
   prescient::cli::register_qp_solve(app);
+  prescient::cli::register_sim(app);
 
   try {
     app.parse(argc, argv);
