@@ -9,6 +9,7 @@
 #include "prescient/core/csv.hpp"
 #include "prescient/eval/bench.hpp"
 #include "prescient/eval/bench_compensate.hpp"
+#include "prescient/wbc/bench_controller.hpp"
 
 namespace prescient::cli {
 
@@ -16,17 +17,26 @@ void register_bench(CLI::App& app) {
   struct Args {
     std::string json;
     bool quick = false;
+    std::string only;
   };
   auto a = std::make_shared<Args>();
   CLI::App* cmd = app.add_subcommand(
       "bench", "measure the per-tick paths: median and 99th percentile of each, in microseconds");
   cmd->add_option("--json", a->json, "also write the records (name, median_us, p99_us, n) to this file");
   cmd->add_flag("--quick", a->quick, "few repetitions (a smoke run)");
+  cmd->add_option("--only", a->only, "run one group: promp, compensate or wbc (controller and simulation)")
+      ->check(CLI::IsMember({"promp", "compensate", "wbc"}));
   cmd->callback([a] {
-    std::fprintf(stderr, "bench: running the ProMP benchmarks%s...\n", a->quick ? " (quick)" : "");
-    std::vector<core::BenchRecord> records = eval::run_promp_benchmarks(a->quick);
-    std::fprintf(stderr, "bench: running the compensator benchmarks%s...\n", a->quick ? " (quick)" : "");
-    for (core::BenchRecord& r : eval::run_compensator_benchmarks(a->quick)) records.push_back(std::move(r));
+    const char* quick = a->quick ? " (quick)" : "";
+    std::vector<core::BenchRecord> records;
+    auto group = [&](const char* name, const char* what, auto run) {
+      if (!a->only.empty() && a->only != name) return;
+      std::fprintf(stderr, "bench: running the %s benchmarks%s...\n", what, quick);
+      for (core::BenchRecord& r : run(a->quick)) records.push_back(std::move(r));
+    };
+    group("promp", "ProMP", eval::run_promp_benchmarks);
+    group("compensate", "compensator", eval::run_compensator_benchmarks);
+    group("wbc", "whole-body controller and simulation", wbc::run_controller_benchmarks);
     std::printf("%-32s %12s %12s %8s  %s\n", "benchmark", "median [us]", "p99 [us]", "n", "what");
     nlohmann::json out = nlohmann::json::array();
     for (const core::BenchRecord& r : records) {
