@@ -166,6 +166,7 @@ nlohmann::json report_json(const std::string& name, const wbc::SimulationReport&
           {"right_hand_max_cm", 100.0 * r.right_hand_max_m},
           {"left_hand_max_cm", 100.0 * r.left_hand_max_m},
           {"min_com_margin_mm", 1e3 * r.min_com_margin_m},
+          {"min_zmp_margin_mm", 1e3 * r.min_cop_margin_m},
           {"max_foot_slide_mm", 1e3 * r.max_foot_slide_m},
           {"max_foot_lift_mm", 1e3 * r.max_foot_lift_m},
           {"fell", r.fell},
@@ -178,14 +179,15 @@ nlohmann::json report_json(const std::string& name, const wbc::SimulationReport&
 }
 
 void print_line(const std::string& name, const wbc::SimulationReport& r) {
-  std::printf("%-28s %7.2f %7.2f %9.1f %9.2f %5s %6lld %7.1fx\n", name.c_str(), 100.0 * r.right_hand_rms_m,
-              100.0 * r.left_hand_rms_m, 1e3 * r.min_com_margin_m, 1e3 * r.max_foot_slide_m, r.fell ? "FELL" : "no",
+  std::printf("%-28s %7.2f %7.2f %9.1f %9.1f %9.2f %5s %6lld %7.1fx\n", name.c_str(), 100.0 * r.right_hand_rms_m,
+              100.0 * r.left_hand_rms_m, 1e3 * r.min_com_margin_m, 1e3 * r.min_cop_margin_m, 1e3 * r.max_foot_slide_m,
+              r.fell ? "FELL" : "no",
               static_cast<long long>(r.counters.qp_failures), r.simulated_s / std::max(r.wall_s, 1e-9));
 }
 
 void print_header() {
-  std::printf("%-28s %7s %7s %9s %9s %5s %6s %8s\n", "motion", "rh[cm]", "lh[cm]", "CoM[mm]", "slide[mm]", "fell",
-              "qpfail", "speed");
+  std::printf("%-28s %7s %7s %9s %9s %9s %5s %6s %8s\n", "motion", "rh[cm]", "lh[cm]", "CoM[mm]", "ZMP[mm]",
+              "slide[mm]", "fell", "qpfail", "speed");
 }
 
 void run_one(const SimArgs& a) {
@@ -256,7 +258,7 @@ void run_all(const SimArgs& a) {
   nlohmann::json records = nlohmann::json::array();
   print_header();
   struct Totals {
-    double r_sq = 0.0, l_sq = 0.0, worst_slide = 0.0, min_margin = 1e9;
+    double r_sq = 0.0, l_sq = 0.0, worst_slide = 0.0, min_margin = 1e9, min_zmp = 1e9;
     double samples = 0.0;
     int motions = 0, falls = 0, slides_over_1mm = 0;
     long long qp_failures = 0;
@@ -276,6 +278,7 @@ void run_all(const SimArgs& a) {
         t->samples += n;
         t->worst_slide = std::max(t->worst_slide, r.max_foot_slide_m);
         t->min_margin = std::min(t->min_margin, r.min_com_margin_m);
+        t->min_zmp = std::min(t->min_zmp, r.min_cop_margin_m);
         t->motions += 1;
         t->falls += r.fell ? 1 : 0;
         t->slides_over_1mm += r.max_foot_slide_m > 1e-3 ? 1 : 0;
@@ -283,15 +286,17 @@ void run_all(const SimArgs& a) {
       }
     }
     std::printf("== %s: %d motions, hand RMS right %.2f cm left %.2f cm, falls %d, CoM margin min %.1f mm, "
-                "foot slide max %.2f mm (%d > 1 mm), QP failures %lld\n",
+                "ZMP margin min %.1f mm, foot slide max %.2f mm (%d > 1 mm), QP failures %lld\n",
                 path.c_str(), set.motions, 100.0 * std::sqrt(set.r_sq / set.samples),
-                100.0 * std::sqrt(set.l_sq / set.samples), set.falls, 1e3 * set.min_margin, 1e3 * set.worst_slide,
+                100.0 * std::sqrt(set.l_sq / set.samples), set.falls, 1e3 * set.min_margin, 1e3 * set.min_zmp,
+                1e3 * set.worst_slide,
                 set.slides_over_1mm, set.qp_failures);
   }
-  std::printf("== all: %d motions, hand RMS right %.2f cm left %.2f cm, falls %d, CoM margin min %.1f mm, foot slide "
-              "max %.2f mm (%d > 1 mm), QP failures %lld\n",
+  std::printf("== all: %d motions, hand RMS right %.2f cm left %.2f cm, falls %d, CoM margin min %.1f mm, ZMP margin "
+              "min %.1f mm, foot slide max %.2f mm (%d > 1 mm), QP failures %lld\n",
               all.motions, 100.0 * std::sqrt(all.r_sq / all.samples), 100.0 * std::sqrt(all.l_sq / all.samples),
-              all.falls, 1e3 * all.min_margin, 1e3 * all.worst_slide, all.slides_over_1mm, all.qp_failures);
+              all.falls, 1e3 * all.min_margin, 1e3 * all.min_zmp, all.worst_slide * 1e3, all.slides_over_1mm,
+              all.qp_failures);
   if (!a.json.empty()) core::write_file_atomic(a.json, records.dump(1) + "\n");
 }
 

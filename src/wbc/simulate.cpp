@@ -162,6 +162,7 @@ SimulationReport simulate(const core::Trajectory& reference_in, sim::Plant& plan
   std::array<Eigen::Vector3d, 2> foot_start{plant.foot_pose_world(sim::Side::kLeft).position_world_m,
                                             plant.foot_pose_world(sim::Side::kRight).position_world_m};
   report.min_com_margin_m = polygon.margin_m(plant.com_world_m().head<2>());
+  report.min_cop_margin_m = report.min_com_margin_m;
   double r_sq = 0.0, l_sq = 0.0;
 
   for (int tick = 0; tick < total_ticks; ++tick) {
@@ -214,6 +215,14 @@ SimulationReport simulate(const core::Trajectory& reference_in, sim::Plant& plan
       }
     }
     if (plant.root_pose_world().position_world_m.z() < 0.35) report.fell = true;
+    if (lead_tick >= 0) {
+      const sim::FootContact l = plant.foot_contact(sim::Side::kLeft), r = plant.foot_contact(sim::Side::kRight);
+      const double normal = l.normal_force_n + r.normal_force_n;
+      const double margin =
+          normal > 0.0 ? polygon.margin_m(((l.normal_force_n * l.cop_world_m + r.normal_force_n * r.cop_world_m) / normal).head<2>())
+                       : -1.0;
+      report.min_cop_margin_m = std::min(report.min_cop_margin_m, margin);
+    }
 
     if (sample >= 0 && sample < n) {
       const Eigen::Vector3d com = plant.com_world_m();

@@ -46,15 +46,24 @@ core::Trajectory maybe_sliced(const core::Trajectory& t) {
   return core::slice(t, 0, n);
 }
 
+// the controller without its wall-time budget: a loaded machine (or a sanitizer build) must not turn a slow solve
+// into a held command in a test of the physics
+ControllerConfig untimed() {
+  ControllerConfig config;
+  config.qp.time_budget_us = 0.0;
+  return config;
+}
+
 void expect_no_fall_no_slide(const SimulationReport& r, const std::string& what) {
-  std::printf("%s: hands RMS r %.2f l %.2f cm (max %.2f %.2f), CoM margin min %.1f mm, feet slide %.3f mm lift %.3f mm,"
+  std::printf("%s: hands RMS r %.2f l %.2f cm (max %.2f %.2f), CoM margin min %.1f mm, ZMP margin min %.1f mm, feet slide %.3f mm lift %.3f mm,"
               " %lld ticks, %lld qp failures, %.1fx real time\n",
               what.c_str(), 100 * r.right_hand_rms_m, 100 * r.left_hand_rms_m, 100 * r.right_hand_max_m,
-              100 * r.left_hand_max_m, 1e3 * r.min_com_margin_m, 1e3 * r.max_foot_slide_m, 1e3 * r.max_foot_lift_m,
+              100 * r.left_hand_max_m, 1e3 * r.min_com_margin_m, 1e3 * r.min_cop_margin_m, 1e3 * r.max_foot_slide_m, 1e3 * r.max_foot_lift_m,
               static_cast<long long>(r.control_ticks), static_cast<long long>(r.counters.qp_failures),
               r.simulated_s / r.wall_s);
   EXPECT_FALSE(r.fell) << what;
   EXPECT_GT(r.min_com_margin_m, 0.0) << what;
+  EXPECT_GT(r.min_cop_margin_m, -1e-4) << what;  // the measured ZMP inside the polygon (on an edge at worst)
   EXPECT_LT(r.max_foot_slide_m, 1e-3) << what;
   EXPECT_EQ(r.counters.qp_failures, 0) << what;
   EXPECT_EQ(r.counters.ok, r.control_ticks) << what;
@@ -64,7 +73,7 @@ void expect_no_fall_no_slide(const SimulationReport& r, const std::string& what)
 TEST(Simulate, GeneratedBoxPlaceMotionStandsAndTracksTheHands) {
   const core::Trajectory reference = maybe_sliced(generated_motion("box_place_container", "1"));
   sim::Plant plant;
-  WholeBodyController controller(plant.model());
+  WholeBodyController controller(plant.model(), untimed());
   const SimulationReport r = simulate(reference, plant, controller);
   expect_no_fall_no_slide(r, "box_place_container/1");
   EXPECT_LT(r.right_hand_rms_m, 0.025);
@@ -81,7 +90,7 @@ TEST(Simulate, GeneratedBoxPlaceMotionStandsAndTracksTheHands) {
 TEST(Simulate, PutasideBoxRecordingStandsAndTracksTheHands) {
   const core::Trajectory reference = maybe_sliced(putaside_motion("2"));
   sim::Plant plant;
-  WholeBodyController controller(plant.model());
+  WholeBodyController controller(plant.model(), untimed());
   const SimulationReport r = simulate(reference, plant, controller);
   expect_no_fall_no_slide(r, "putaside_box/2");
   // S1's trade against the retarget's elbow and wrist angles, which are the operator's own while the hands move 0.4x

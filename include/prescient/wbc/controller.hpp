@@ -18,11 +18,13 @@
 //            pendulum's p = c - (z_c/g) c̈ with c̈ from one 10 ms tick makes every CoM speed change of 1 cm/s a
 //            6 cm ZMP jump: against the CoM equalities it made the QP infeasible at once.) With the CoM targets
 //            clamped into the polygon shrunk by support_margin_m these rows are a guard that does not bind in the
-//            shipped motions; `prescient sim` measures the real centre of pressure from the contact forces.
+//            shipped motions (none of the 48 binds); `prescient sim` measures the real ZMP, the centre of pressure
+//            of both feet's contact forces, against the polygon.
 // Kinematics (site, body and CoM Jacobians) come from MuJoCo on the controller's own mjData of the plant's model,
-// holding the commanded configuration: as OpenSOT on iCub, the IK integrates its own commanded joints and floating
-// base (q ← q ⊕ q̇ dt, mj_integratePos) and sends the joints to the position-controlled robot, so the measured state
-// never feeds back into the QP and the feet constraints hold exactly in the model.
+// holding the commanded configuration: the IK integrates its own commanded joints and floating base
+// (q ← q ⊕ q̇ dt, mj_integratePos) and sends the joints to the position-controlled robot, as velocity-level IK on a
+// position-controlled robot usually runs, so the measured state never feeds back into the QP and the feet
+// constraints hold exactly in the model.
 #pragma once
 
 #include <mujoco/mujoco.h>

@@ -76,6 +76,8 @@ struct SimulationReport {
   double right_hand_max_m = 0.0;
   double left_hand_max_m = 0.0;
   double min_com_margin_m = 0.0;  // smallest CoM-in-polygon margin over every physics step (< 0: outside)
+  double min_cop_margin_m = 0.0;  // smallest margin of the measured ZMP (both feet's centre of pressure) over the
+                                  // control ticks of the lead-in, the motion and the hold (0: on an edge)
   double max_foot_slide_m = 0.0;  // largest horizontal displacement of a sole frame since the start of the lead-in
   double max_foot_lift_m = 0.0;   // largest vertical one
   bool fell = false;              // the CoM left the polygon or the pelvis dropped below 0.35 m
