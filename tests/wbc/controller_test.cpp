@@ -28,11 +28,18 @@ ControlStatus tick(WholeBodyController& controller, sim::Plant& plant, const Con
   return status;
 }
 
+// the controller without its wall-time budget: a loaded machine or a sanitizer build must not turn a slow solve
+// into a held command in these tests of what the controller computes (the budget itself: qp_solver_test.cpp)
+ControllerConfig untimed(ControllerConfig config = {}) {
+  config.qp.time_budget_us = 0.0;
+  return config;
+}
+
 double horizontal_distance(const Eigen::Vector3d& a, const Eigen::Vector3d& b) { return (a - b).head<2>().norm(); }
 
 TEST(WholeBodyController, HoldsHomeForThreeSeconds) {
   sim::Plant plant;
-  WholeBodyController controller(plant.model());
+  WholeBodyController controller(plant.model(), untimed());
   const UpperBodyGravityCompensation assist(plant.model());
   controller.reset(plant.data());
   const ControlReference hold = controller.hold_reference();
@@ -54,7 +61,7 @@ TEST(WholeBodyController, HoldsHomeForThreeSeconds) {
 
 TEST(WholeBodyController, SupportPolygonSpansBothFeet) {
   sim::Plant plant;
-  WholeBodyController controller(plant.model());
+  WholeBodyController controller(plant.model(), untimed());
   const SupportPolygon& p = controller.support_polygon();
   // foot boxes 0.16 x 0.072 m centred 0.026 m in front of the ankles, soles at y = ±0.07 (data/robot)
   EXPECT_NEAR(p.max_xy_m.x() - p.min_xy_m.x(), 0.16, 1e-3);
@@ -70,7 +77,7 @@ struct StepErrors {
 };
 StepErrors right_hand_step(const ControllerConfig& config) {
   sim::Plant plant;
-  WholeBodyController controller(plant.model(), config);
+  WholeBodyController controller(plant.model(), untimed(config));
   const UpperBodyGravityCompensation assist(plant.model());
   controller.reset(plant.data());
   ControlReference reference = controller.hold_reference();
@@ -108,7 +115,7 @@ TEST(WholeBodyController, HandStepAgainstHomeArmPosturesStopsWithin2_5cm) {
 
 TEST(WholeBodyController, LowersTheWaistWithTheFeetFixed) {
   sim::Plant plant;
-  WholeBodyController controller(plant.model());
+  WholeBodyController controller(plant.model(), untimed());
   const UpperBodyGravityCompensation assist(plant.model());
   controller.reset(plant.data());
   ControlReference reference = controller.hold_reference();
@@ -122,7 +129,7 @@ TEST(WholeBodyController, LowersTheWaistWithTheFeetFixed) {
 
 TEST(WholeBodyController, RefusesANonFiniteReferenceAndKeepsTheLastCommand) {
   sim::Plant plant;
-  WholeBodyController controller(plant.model());
+  WholeBodyController controller(plant.model(), untimed());
   controller.reset(plant.data());
   ControlReference reference = controller.hold_reference();
   reference.right_hand_m.x() += 0.05;
@@ -143,7 +150,7 @@ TEST(WholeBodyController, AFailedQpKeepsTheLastCommandAndIsCounted) {
   sim::Plant plant;
   ControllerConfig config;
   config.velocity_limit_rad_s.setConstant(1e-6);  // the joints can hardly move: the CoM x equality cannot hold
-  WholeBodyController controller(plant.model(), config);
+  WholeBodyController controller(plant.model(), untimed(config));
   controller.reset(plant.data());
   ControlReference reference = controller.hold_reference();
   const sim::JointVector last = controller.joint_command_rad();
@@ -156,7 +163,7 @@ TEST(WholeBodyController, AFailedQpKeepsTheLastCommandAndIsCounted) {
 
 TEST(WholeBodyController, ResetMovesTheFeetTargetsToTheNewPose) {
   sim::Plant plant;
-  WholeBodyController controller(plant.model());
+  WholeBodyController controller(plant.model(), untimed());
   plant.reset_home();
   plant.data().qpos[0] += 0.2;  // the whole robot 20 cm forward
   mj_forward(&plant.model(), &plant.data());
@@ -168,7 +175,7 @@ TEST(WholeBodyController, ResetMovesTheFeetTargetsToTheNewPose) {
 
 TEST(WholeBodyController, TicksAllocateNothing) {
   sim::Plant plant;
-  WholeBodyController controller(plant.model());
+  WholeBodyController controller(plant.model(), untimed());
   controller.reset(plant.data());
   ControlReference reference = controller.hold_reference();
   const ControlReference hold = reference;
