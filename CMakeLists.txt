@@ -77,11 +77,12 @@ prescient_module(compensate DEPS prescient_promp)
 prescient_module(eval DEPS prescient_compensate)
 prescient_module(retarget DEPS prescient_core)
 prescient_module(generate DEPS prescient_retarget prescient_core)
-prescient_module(wbc DEPS prescient_core)
 # sim opens libEGL / libOSMesa at run time (src/sim/camera.cpp says why): it needs their headers and libdl, not their libraries
 find_path(PRESCIENT_EGL_INCLUDE_DIR EGL/egl.h REQUIRED)
 find_path(PRESCIENT_OSMESA_INCLUDE_DIR GL/osmesa.h REQUIRED)
 prescient_module(sim DEPS prescient_core mujoco::mujoco Eigen3::Eigen ${CMAKE_DL_LIBS})
+# wbc: the QP solver and the whole-body controller, whose kinematics are MuJoCo's (the plant's model)
+prescient_module(wbc DEPS prescient_core prescient_sim)
 
 # the umbrella library
 add_library(prescient INTERFACE)
@@ -117,7 +118,7 @@ if(PRESCIENT_BUILD_TESTS)
   prescient_tests(eval prescient_eval)
   prescient_tests(retarget prescient_retarget)
   prescient_tests(generate prescient_generate prescient_promp prescient_eval)
-  prescient_tests(wbc prescient_wbc PkgConfig::IPOPT)
+  prescient_tests(wbc prescient_wbc prescient_retarget PkgConfig::IPOPT)
   prescient_tests(sim prescient_sim)
   prescient_tests(net prescient_net Threads::Threads)
   prescient_tests(mocap prescient_mocap)
@@ -145,4 +146,15 @@ if(PRESCIENT_BUILD_TESTS)
   set_tests_properties(cli.clock_sync_help PROPERTIES PASS_REGULAR_EXPRESSION "--drift-ppm")
   add_test(NAME cli.relay_refuses_bad_outage COMMAND prescient_cli relay --to-robot 127.0.0.1:9 --outage 3)
   set_tests_properties(cli.relay_refuses_bad_outage PROPERTIES WILL_FAIL TRUE)
+  # the whole-body controller on the MuJoCo robot: a 4.5 s generated motion, its QPs re-solved by qp-solve
+  add_test(NAME cli.sim COMMAND prescient_cli sim
+           --references "${PRESCIENT_DATA_DIR}/generated/multiple_tasks/test/robot/box_place_container/p1.csv"
+           --out "${cli_dir}/sim" --dump-qp "${cli_dir}/sim/qp.jsonl")
+  set_tests_properties(cli.sim PROPERTIES FIXTURES_SETUP cli_sim PASS_REGULAR_EXPRESSION "box_place_container/1 .* no ")
+  add_test(NAME cli.sim_qp_resolve COMMAND prescient_cli qp-solve "${cli_dir}/sim/qp.jsonl")
+  set_tests_properties(cli.sim_qp_resolve PROPERTIES FIXTURES_REQUIRED cli_sim
+                       PASS_REGULAR_EXPRESSION "max \\|x - x_file\\| warm: ([0-9.]+e-(0[89]|1[0-9])|0\\.000e\\+00)")
+  add_test(NAME cli.sim_refuses_missing_reference COMMAND prescient_cli sim --references "${cli_dir}/absent.csv"
+           --out "${cli_dir}/sim_absent")
+  set_tests_properties(cli.sim_refuses_missing_reference PROPERTIES WILL_FAIL TRUE)
 endif()

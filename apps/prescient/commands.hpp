@@ -19,6 +19,7 @@ void register_generate(CLI::App& app);
 void register_plot(CLI::App& app);
 void register_relay(CLI::App& app);
 void register_clock_sync(CLI::App& app);
+void register_sim(CLI::App& app);
 // further subcommands register here
 
 }  // namespace prescient::cli

@@ -29,6 +29,7 @@ int main(int argc, char** argv) {
   prescient::cli::register_qp_solve(app);
   prescient::cli::register_relay(app);
   prescient::cli::register_clock_sync(app);
+  prescient::cli::register_sim(app);
 
   try {
     app.parse(argc, argv);
