@@ -136,6 +136,20 @@ if(PRESCIENT_BUILD_TESTS)
   add_test(NAME cli.eval_prediction COMMAND prescient_cli eval prediction "${PRESCIENT_DATA_DIR}/putaside_box"
            --json "${cli_dir}/prediction.json")
   set_tests_properties(cli.eval_prediction PROPERTIES PASS_REGULAR_EXPRESSION "right_hand")
+  # the operator side end to end: a generated dataset in the Xsens layout, retargeted, then through eval
+  # prediction and plot exactly like the real recordings (no special case)
+  add_test(NAME cli.generate COMMAND prescient_cli generate --dataset goals --layout human --out "${cli_dir}/gen")
+  set_tests_properties(cli.generate PROPERTIES FIXTURES_SETUP cli_gen PASS_REGULAR_EXPRESSION "goals/train/bottle_table")
+  add_test(NAME cli.retarget COMMAND prescient_cli retarget "${cli_dir}/gen/goals/train/human" -o "${cli_dir}/ret")
+  set_tests_properties(cli.retarget PROPERTIES FIXTURES_REQUIRED cli_gen FIXTURES_SETUP cli_ret
+                       PASS_REGULAR_EXPRESSION "bottle_table/7.csv")
+  add_test(NAME cli.eval_prediction_retargeted COMMAND prescient_cli eval prediction "${cli_dir}/ret" --table s1)
+  set_tests_properties(cli.eval_prediction_retargeted PROPERTIES FIXTURES_REQUIRED cli_ret
+                       PASS_REGULAR_EXPRESSION "signals fall from no obs to 1/2 motion")
+  add_test(NAME cli.plot COMMAND prescient_cli plot "${cli_dir}/ret" -o "${cli_dir}/dataset.png")
+  set_tests_properties(cli.plot PROPERTIES FIXTURES_REQUIRED cli_ret PASS_REGULAR_EXPRESSION "wrote .*7 motions")
+  add_test(NAME cli.retarget_refuses_missing_input COMMAND prescient_cli retarget "${cli_dir}/absent" -o "${cli_dir}/x")
+  set_tests_properties(cli.retarget_refuses_missing_input PROPERTIES WILL_FAIL TRUE)
   add_test(NAME cli.relay_help COMMAND prescient_cli relay --help)
   set_tests_properties(cli.relay_help PROPERTIES PASS_REGULAR_EXPRESSION "--tau-f")
   # ephemeral ports, nothing sent: starts, stops after 0.3 s, writes its report

@@ -18,6 +18,7 @@ struct PredictionArgs {
   std::vector<std::string> datasets;
   std::vector<std::string> train, test;
   std::string json, plot;
+  std::string table = "full";
   DatasetArgs dataset;
   eval::PredictionOptions options;
 };
@@ -36,7 +37,7 @@ void run_prediction(const PredictionArgs& a) {
     std::fprintf(stderr, "eval prediction: leave-one-out over %zu motions\n", motions.size());
     report = eval::evaluate_prediction_loo(motions, a.options);
   }
-  std::fputs(eval::format_table(report).c_str(), stdout);
+  std::fputs((a.table == "s1" ? eval::format_table_s1(report) : eval::format_table(report)).c_str(), stdout);
   if (!a.json.empty()) {
     core::write_file_atomic(a.json, eval::to_json(report));
     std::fprintf(stderr, "wrote %s\n", a.json.c_str());
@@ -132,6 +133,10 @@ void register_eval(CLI::App& app) {
   pred->add_option("--test", args->test, "test dataset folders (with --train)");
   pred->add_option("--json", args->json, "write the records as JSON to this file");
   pred->add_option("--plot", args->plot, "draw Fig. 5 to this file (.png or .svg)");
+  pred->add_option("--table", args->table, "what to print: 'full' (every signal, ProMP and hold-last, at every horizon) "
+                   "or 's1' (the paper's Table S1 rows, mean +- std, and whether each falls)")
+      ->check(CLI::IsMember({"full", "s1"}))
+      ->capture_default_str();
   pred->add_option("--recognition-window", args->options.recognition_window_s,
                    "seconds of motion observed for the initial recognition")
       ->check(CLI::PositiveNumber)

@@ -264,6 +264,7 @@ std::string format_table(const PredictionReport& report) {
     for (const std::string& s : signals) {
       const PredictionRecord* rest = find(s, p, std::nullopt);
       if (!rest) continue;
+      if (rest->promp_max == 0.0 && rest->hold_error == 0.0) continue;  // a signal that never moves (unused joint)
       const bool cm = rest->unit == "m";
       const double scale = cm ? 100.0 : 1.0;
       out += fmt::format("{:<16} {:>6} {:>17}", s, cm ? "cm" : rest->unit,
@@ -276,6 +277,47 @@ std::string format_table(const PredictionReport& report) {
       out += "\n";
     }
   }
+  return out;
+}
+
+std::string format_table_s1(const PredictionReport& report) {
+  // the paper's rows (Table S1), in its order, with its names
+  static const std::pair<const char*, const char*> kRows[] = {
+      {"neck_yaw", "head yaw"},         {"torso_pitch", "torso pitch"},  {"torso_roll", "torso roll"},
+      {"torso_yaw", "torso yaw"},       {"r_shoulder_yaw", "r. should. yaw"}, {"r_elbow", "r. elbow"},
+      {"r_wrist_prosup", "r. wrist pros."}, {"right_hand_x", "r. hand x"}, {"right_hand_y", "r. hand y"},
+      {"right_hand_z", "r. hand z"},    {"com_x", "com x"},              {"com_y", "com y"},
+      {"waist_z", "waist z"}};
+  auto find = [&](const std::string& s, Portion p) -> const PredictionRecord* {
+    for (const PredictionRecord& r : report.records)
+      if (r.signal == s && r.portion == p && !r.horizon_s) return &r;
+    return nullptr;
+  };
+  std::string out = fmt::format(
+      "Table S1 ({}, {} motions; recognition correct for {:.0f} %): ProMP RMS error over the rest of the motion,\n"
+      "mean +- std over motions; 'falls' = lower at 1/2 motion than with no observation, 'monotone' = lower at every step\n",
+      report.split, report.motions.size(), 100.0 * report.recognition_accuracy);
+  out += fmt::format("{:<16} {:>5} {:>15} {:>15} {:>15} {:>15}  {:<5} {}\n", "trajectory", "unit", "no obs",
+                     "recognition", "1/4 motion", "1/2 motion", "falls", "monotone");
+  int n = 0, falls = 0, monotone = 0;
+  for (const auto& [signal, name] : kRows) {
+    const PredictionRecord* r[4];
+    bool present = true;
+    for (int i = 0; i < 4; ++i) present = present && (r[i] = find(signal, kPortions[i])) != nullptr;
+    if (!present) continue;
+    const bool cm = r[0]->unit == "m";
+    const double scale = cm ? 100.0 : 1.0;
+    out += fmt::format("{:<16} {:>5}", name, cm ? "cm" : r[0]->unit);
+    for (int i = 0; i < 4; ++i)
+      out += fmt::format(" {:>15}", cm ? fmt::format("{:.2f}+-{:.2f}", r[i]->promp_error * scale, r[i]->promp_std * scale)
+                                       : fmt::format("{:.3f}+-{:.3f}", r[i]->promp_error, r[i]->promp_std));
+    const bool f = r[3]->promp_error < r[0]->promp_error;
+    const bool m = r[1]->promp_error < r[0]->promp_error && r[2]->promp_error < r[1]->promp_error &&
+                   r[3]->promp_error < r[2]->promp_error;
+    out += fmt::format("  {:<5} {}\n", f ? "yes" : "NO", m ? "yes" : "no");
+    ++n, falls += f, monotone += m;
+  }
+  out += fmt::format("{} of {} signals fall from no obs to 1/2 motion; {} of {} at every step\n", falls, n, monotone, n);
   return out;
 }
 

@@ -73,6 +73,9 @@ PredictionReport evaluate_prediction_loo(const std::vector<core::Motion>& motion
 
 // a readable table of the report (per signal and portion: RMS over the rest and each horizon, ProMP vs hold)
 std::string format_table(const PredictionReport& report);
+// the paper's Table S1 layout: its 13 trajectories (those present), the four portions as mean +- std of the RMS
+// error over the rest of the motion, and whether each row falls from no obs to 1/2 motion
+std::string format_table_s1(const PredictionReport& report);
 // the report as JSON (records as in the README)
 std::string to_json(const PredictionReport& report);
 
