@@ -12,6 +12,7 @@ packages=(
   coinor-libipopt-dev
   libgstreamer1.0-dev gstreamer1.0-plugins-base gstreamer1.0-plugins-good gstreamer1.0-tools
   libssl-dev
+  libtorch-dev  # optional: the LSTM baseline of Figs. S6-S7 (CMake option PRESCIENT_LSTM)
 )
 
 missing=()

@@ -10,9 +10,10 @@ cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release -DPRESCIENT_WERROR=ON >/
 cmake --build build -j"$jobs"
 ctest --test-dir build --output-on-failure -j"$jobs"
 
-echo "== sanitizer build (ASan + UBSan, -Werror)"
+# without libtorch (PRESCIENT_LSTM=OFF): proves the core builds and passes without it, and keeps ASan out of libtorch
+echo "== sanitizer build (ASan + UBSan, -Werror, no LSTM)"
 cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS_DEBUG="-O1 -g" \
-  -DPRESCIENT_WERROR=ON -DPRESCIENT_SANITIZE=ON >/dev/null
+  -DPRESCIENT_WERROR=ON -DPRESCIENT_SANITIZE=ON -DPRESCIENT_LSTM=OFF >/dev/null
 cmake --build build-asan -j"$jobs"
 export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
