@@ -119,6 +119,10 @@ file(GLOB cli_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/apps/presci
 add_executable(prescient_cli ${cli_sources})
 set_target_properties(prescient_cli PROPERTIES OUTPUT_NAME prescient)
 target_link_libraries(prescient_cli PRIVATE prescient CLI11::CLI11 spdlog::spdlog Threads::Threads)
+if(PRESCIENT_HAVE_LSTM)
+  target_link_libraries(prescient_cli PRIVATE prescient_lstm)
+  target_compile_definitions(prescient_cli PRIVATE PRESCIENT_HAVE_LSTM=1)
+endif()
 
 if(PRESCIENT_BUILD_TESTS)
   enable_testing()
@@ -165,4 +169,13 @@ if(PRESCIENT_BUILD_TESTS)
   add_test(NAME cli.eval_prediction COMMAND prescient_cli eval prediction "${PRESCIENT_DATA_DIR}/putaside_box"
            --json "${cli_dir}/prediction.json")
   set_tests_properties(cli.eval_prediction PROPERTIES PASS_REGULAR_EXPRESSION "right_hand")
+  if(PRESCIENT_HAVE_LSTM)
+    # a tiny configuration of Figs. S6-S7 (1 s horizon, 2 seeds, 3 epochs) on PutasideBox
+    add_test(NAME cli.eval_lstm COMMAND prescient_cli eval lstm --dataset "${PRESCIENT_DATA_DIR}/putaside_box"
+             --horizon 1 --seeds 2 --epochs 3 --json "${cli_dir}/lstm.json")
+    set_tests_properties(cli.eval_lstm PROPERTIES PASS_REGULAR_EXPRESSION "Mann-Whitney")
+  else()
+    add_test(NAME cli.eval_lstm_absent COMMAND prescient_cli eval lstm)
+    set_tests_properties(cli.eval_lstm_absent PROPERTIES PASS_REGULAR_EXPRESSION "has no LSTM")
+  endif()
 endif()

@@ -162,6 +162,8 @@ void register_eval(CLI::App& app) {
   add_dataset_options(*comp, c->dataset);
   add_train_options(*comp, c->options.train);
   comp->callback([c] { run_compensation(*c); });
+
+  register_eval_lstm(*eval);
 }
 
 }  // namespace prescient::cli

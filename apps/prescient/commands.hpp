@@ -17,6 +17,8 @@ void register_mocap_receive(CLI::App& app);
 void register_retarget(CLI::App& app);
 void register_generate(CLI::App& app);
 void register_plot(CLI::App& app);
+// `eval lstm`, on the `eval` subcommand (cmd_eval_lstm.cpp; says so when the build has no LSTM)
+void register_eval_lstm(CLI::App& eval);
 // further subcommands register here
 
 }  // namespace prescient::cli
