@@ -53,49 +53,51 @@ std::vector<core::Trajectory> subsample(const std::vector<core::Motion>& motions
   return out;
 }
 
-// trains seeds x signals networks on `train`, `threads` at a time (each with torch's intra-op pool at one thread:
-// the tensors are too small to gain from it, and independent networks use the two cores fully)
+// trains seeds x signals networks on `train`, split into `threads` groups trained at once (each group one batched
+// graph, torch's intra-op pool at one thread: the tensors are too small to gain from it)
 Networks train_networks(const std::vector<core::Trajectory>& train, int window, const ComparisonOptions& options) {
   const int n_signals = static_cast<int>(options.signals.size());
   const int n_jobs = options.seeds * n_signals;
   std::vector<std::vector<Eigen::VectorXd>> series(static_cast<std::size_t>(n_signals));
   for (int s = 0; s < n_signals; ++s)
     for (const core::Trajectory& t : train) series[static_cast<std::size_t>(s)].push_back(t.values.col(s));
-  std::vector<std::optional<Forecaster>> nets(static_cast<std::size_t>(n_jobs));
-  std::vector<double> final_loss(static_cast<std::size_t>(n_jobs), 0.0);
-  std::atomic<int> next{0};
+  const int n_threads = std::clamp(options.threads, 1, std::min(2, n_jobs));
+  std::vector<std::vector<Forecaster>> nets(static_cast<std::size_t>(n_threads));
+  std::vector<std::vector<TrainingLog>> logs(static_cast<std::size_t>(n_threads));
   std::exception_ptr error;
   std::mutex error_mutex;
-  auto worker = [&] {
-    for (int job = next++; job < n_jobs; job = next++) {
-      try {
-        ForecasterOptions o = options.lstm;
-        o.window = window;
-        o.seed = static_cast<std::uint64_t>(job / n_signals + 1);
-        TrainingLog log;
-        nets[static_cast<std::size_t>(job)] =
-            Forecaster::train(series[static_cast<std::size_t>(job % n_signals)], o, &log);
-        final_loss[static_cast<std::size_t>(job)] = log.epoch_loss.empty() ? 0.0 : log.epoch_loss.back();
-      } catch (...) {
-        const std::lock_guard<std::mutex> lock(error_mutex);
-        if (!error) error = std::current_exception();
+  auto worker = [&](int part) {
+    try {
+      std::vector<std::vector<Eigen::VectorXd>> group;
+      std::vector<std::uint64_t> seeds;
+      for (int job = part * n_jobs / n_threads; job < (part + 1) * n_jobs / n_threads; ++job) {
+        group.push_back(series[static_cast<std::size_t>(job % n_signals)]);
+        seeds.push_back(static_cast<std::uint64_t>(job / n_signals + 1) * 1000003ULL + static_cast<std::uint64_t>(job % n_signals));
       }
+      ForecasterOptions o = options.lstm;
+      o.window = window;
+      nets[static_cast<std::size_t>(part)] =
+          Forecaster::train_group(group, seeds, o, &logs[static_cast<std::size_t>(part)]);
+    } catch (...) {
+      const std::lock_guard<std::mutex> lock(error_mutex);
+      if (!error) error = std::current_exception();
     }
   };
   const auto start = Clock::now();
   torch::set_num_threads(1);
-  const int n_threads = std::clamp(options.threads, 1, 2);
   std::vector<std::thread> pool;
-  for (int i = 1; i < n_threads; ++i) pool.emplace_back(worker);
-  worker();
+  for (int i = 1; i < n_threads; ++i) pool.emplace_back(worker, i);
+  worker(0);
   for (std::thread& t : pool) t.join();
   if (error) std::rethrow_exception(error);
   Networks out;
   out.wall_s = std::chrono::duration<double>(Clock::now() - start).count();
-  for (int j = 0; j < n_jobs; ++j) {
-    out.nets.push_back(*nets[static_cast<std::size_t>(j)]);
-    out.loss_sum += final_loss[static_cast<std::size_t>(j)];
-  }
+  for (int part = 0; part < n_threads; ++part)
+    for (std::size_t i = 0; i < nets[static_cast<std::size_t>(part)].size(); ++i) {
+      out.nets.push_back(nets[static_cast<std::size_t>(part)][i]);
+      const TrainingLog& log = logs[static_cast<std::size_t>(part)][i];
+      out.loss_sum += log.epoch_loss.empty() ? 0.0 : log.epoch_loss.back();
+    }
   out.count = n_jobs;
   return out;
 }
@@ -119,38 +121,55 @@ Accumulator make_accumulator(const ComparisonOptions& options) {
   return acc;
 }
 
-// evaluates one test motion at one horizon (see ComparisonOptions for the definition of the predicted point)
-void evaluate_motion(const core::Motion& motion, const core::Trajectory& sub, const promp::TaskLibrary& library,
-                     const Networks& networks, double horizon_s, const ComparisonOptions& options, Accumulator& acc) {
-  const core::Trajectory& traj = motion.trajectory;
-  const int n_signals = static_cast<int>(options.signals.size());
-  const int k = window_of(horizon_s, options.rate_hz);
-  const double duration = traj.duration_s();
-  // evaluation times: indices j of the subsampled grid, t_j = j / rate, from the recognition window to T - h
-  const int j_first = static_cast<int>(std::ceil(options.promp.recognition_window_s * options.rate_hz - 1e-9));
-  const int j_last = std::min(static_cast<int>(std::floor((duration - horizon_s) * options.rate_hz + 1e-9)),
-                              sub.n_samples() - 1);
-  if (j_last < j_first) {
+// what one test motion gave at one horizon
+struct MotionErrors {
+  bool skipped = true;
+  std::vector<double> promp, delayed;       // (signals)
+  std::vector<std::vector<double>> lstm;    // (signals)(seeds)
+};
+
+void append(Accumulator& acc, const MotionErrors& m, const core::Motion& motion) {
+  if (m.skipped) {
     acc.skipped.push_back(motion.task + "/" + motion.id);
     return;
   }
-  const int n_eval = j_last - j_first + 1;
+  for (std::size_t s = 0; s < m.promp.size(); ++s) {
+    acc.promp[s].push_back(m.promp[s]);
+    acc.delayed[s].push_back(m.delayed[s]);
+    for (std::size_t seed = 0; seed < m.lstm[s].size(); ++seed) acc.lstm[s][seed].push_back(m.lstm[s][seed]);
+  }
+  ++acc.n_motions;
+}
+
+// evaluates one test motion at every horizon (see ComparisonOptions for the definition of the predicted point).
+// The ProMP's recognition and conditioning at a time t do not depend on the horizon: done once per t.
+std::vector<MotionErrors> evaluate_motion(const core::Motion& motion, const core::Trajectory& sub,
+                                          const promp::TaskLibrary& library, const std::vector<Networks>& networks,
+                                          const ComparisonOptions& options) {
+  const core::Trajectory& traj = motion.trajectory;
+  const int n_signals = static_cast<int>(options.signals.size());
+  const std::size_t n_h = options.horizons_s.size();
+  const double duration = traj.duration_s();
   const Eigen::VectorXd t_rel = traj.time_s.array() - traj.time_s(0);
   const double t0 = traj.time_s(0);
-
-  // truth at t + h and the delayed value at t
-  Eigen::MatrixXd truth(n_eval, n_signals), delayed(n_eval, n_signals), promp_pred(n_eval, n_signals);
-  for (int e = 0; e < n_eval; ++e) {
-    const double t = (j_first + e) / options.rate_hz;
-    for (int s = 0; s < n_signals; ++s) {
-      truth(e, s) = core::interpolate(traj, s, t0 + t + horizon_s);
-      delayed(e, s) = core::interpolate(traj, s, t0 + t);
-    }
+  // evaluation times: indices j of the subsampled grid, t_j = j / rate, from the recognition window to T - h
+  const int j_first = static_cast<int>(std::ceil(options.promp.recognition_window_s * options.rate_hz - 1e-9));
+  std::vector<int> j_last(n_h);
+  int j_max = j_first - 1;
+  for (std::size_t h = 0; h < n_h; ++h) {
+    j_last[h] = std::min(static_cast<int>(std::floor((duration - options.horizons_s[h]) * options.rate_hz + 1e-9)),
+                         sub.n_samples() - 1);
+    j_max = std::max(j_max, j_last[h]);
   }
-  // the ProMP: recognise and condition on everything received up to t, predict t + h
-  Eigen::VectorXd at(1);
+  std::vector<MotionErrors> out(n_h);
+  if (j_max < j_first) return out;
+  const int n_times = j_max - j_first + 1;
+
+  // the ProMP: recognise and condition on everything received up to t, then the posterior mean at t + h
+  std::vector<Eigen::MatrixXd> promp_pred(n_h, Eigen::MatrixXd::Zero(n_times, n_signals));
+  Eigen::VectorXd at(static_cast<Eigen::Index>(n_h));
   Eigen::MatrixXd p;
-  for (int e = 0; e < n_eval; ++e) {
+  for (int e = 0; e < n_times; ++e) {
     const double t = (j_first + e) / options.rate_hz;
     int n_obs = 0;
     while (n_obs < traj.n_samples() && t_rel(n_obs) <= t + 1e-9) ++n_obs;
@@ -159,25 +178,73 @@ void evaluate_motion(const core::Motion& motion, const core::Trajectory& sub, co
     const promp::TaskModel& task = library.tasks[static_cast<std::size_t>(r.task)];
     promp::TaskPosterior posterior = promp::make_task_posterior(task);
     promp::condition_rows(task, posterior, r.alpha, t_rel, traj.values, 0, n_obs);
-    at(0) = t + horizon_s;
+    for (std::size_t h = 0; h < n_h; ++h) at(static_cast<Eigen::Index>(h)) = t + options.horizons_s[h];
     promp::predict(task, posterior, r.alpha, at, p);
-    promp_pred.row(e) = p.row(0);
+    for (std::size_t h = 0; h < n_h; ++h) promp_pred[h].row(e) = p.row(static_cast<Eigen::Index>(h));
   }
-  for (int s = 0; s < n_signals; ++s) {
-    const auto us = static_cast<std::size_t>(s);
-    acc.promp[us].push_back((promp_pred.col(s) - truth.col(s)).cwiseAbs().mean());
-    acc.delayed[us].push_back((delayed.col(s) - truth.col(s)).cwiseAbs().mean());
-    // the LSTM: the k newest subsampled values up to t_j, its k-th output is t_j + h
-    Eigen::MatrixXd in(n_eval, k);
-    const Eigen::VectorXd series = sub.values.col(s);
-    for (int e = 0; e < n_eval; ++e) in.row(e) = past_window(series, j_first + e, k).transpose();
-    for (int seed = 0; seed < options.seeds; ++seed) {
-      const Forecaster& f = networks.nets[static_cast<std::size_t>(seed * n_signals + s)];
-      const Eigen::MatrixXd out = f.predict(in);
-      acc.lstm[us][static_cast<std::size_t>(seed)].push_back((out.col(k - 1) - truth.col(s)).cwiseAbs().mean());
+
+  for (std::size_t h = 0; h < n_h; ++h) {
+    const int n_eval = j_last[h] - j_first + 1;
+    if (n_eval < 1) continue;
+    const double horizon_s = options.horizons_s[h];
+    const int k = window_of(horizon_s, options.rate_hz);
+    MotionErrors& m = out[h];
+    m.skipped = false;
+    m.lstm.assign(static_cast<std::size_t>(n_signals), std::vector<double>(static_cast<std::size_t>(options.seeds)));
+    // truth at t + h and the delayed value at t
+    Eigen::MatrixXd truth(n_eval, n_signals), delayed(n_eval, n_signals);
+    for (int e = 0; e < n_eval; ++e) {
+      const double t = (j_first + e) / options.rate_hz;
+      for (int s = 0; s < n_signals; ++s) {
+        truth(e, s) = core::interpolate(traj, s, t0 + t + horizon_s);
+        delayed(e, s) = core::interpolate(traj, s, t0 + t);
+      }
+    }
+    for (int s = 0; s < n_signals; ++s) {
+      const auto us = static_cast<std::size_t>(s);
+      m.promp.push_back((promp_pred[h].block(0, s, n_eval, 1) - truth.col(s)).cwiseAbs().mean());
+      m.delayed.push_back((delayed.col(s) - truth.col(s)).cwiseAbs().mean());
+      // the LSTM: the k newest subsampled values up to t_j, its k-th output is t_j + h
+      Eigen::MatrixXd in(n_eval, k);
+      const Eigen::VectorXd series = sub.values.col(s);
+      for (int e = 0; e < n_eval; ++e) in.row(e) = past_window(series, j_first + e, k).transpose();
+      for (int seed = 0; seed < options.seeds; ++seed) {
+        const Forecaster& f = networks[h].nets[static_cast<std::size_t>(seed * n_signals + s)];
+        const Eigen::MatrixXd pred = f.predict(in);
+        m.lstm[us][static_cast<std::size_t>(seed)] = (pred.col(k - 1) - truth.col(s)).cwiseAbs().mean();
+      }
     }
   }
-  ++acc.n_motions;
+  return out;
+}
+
+// evaluate_motion over several motions, `threads` at a time, results in the motions' order
+std::vector<std::vector<MotionErrors>> evaluate_motions(const std::vector<core::Motion>& motions,
+                                                        const std::vector<core::Trajectory>& sub,
+                                                        const promp::TaskLibrary& library,
+                                                        const std::vector<Networks>& networks,
+                                                        const ComparisonOptions& options) {
+  std::vector<std::vector<MotionErrors>> out(motions.size());
+  std::atomic<std::size_t> next{0};
+  std::exception_ptr error;
+  std::mutex error_mutex;
+  auto worker = [&] {
+    for (std::size_t i = next++; i < motions.size(); i = next++) {
+      try {
+        out[i] = evaluate_motion(motions[i], sub[i], library, networks, options);
+      } catch (...) {
+        const std::lock_guard<std::mutex> lock(error_mutex);
+        if (!error) error = std::current_exception();
+      }
+    }
+  };
+  torch::set_num_threads(1);
+  std::vector<std::thread> pool;
+  for (int i = 1; i < std::clamp(options.threads, 1, 2); ++i) pool.emplace_back(worker);
+  worker();
+  for (std::thread& t : pool) t.join();
+  if (error) std::rethrow_exception(error);
+  return out;
 }
 
 double median_of(std::vector<double> v) {
@@ -244,13 +311,21 @@ ComparisonReport compare(const std::vector<core::Motion>& train_in, const std::v
   report.seeds = options.seeds;
   report.epochs = options.lstm.epochs;
   report.n_train = static_cast<int>(train.size());
+  std::vector<Networks> networks;
   for (double h : options.horizons_s) {
+    networks.push_back(train_networks(train_sub, window_of(h, options.rate_hz), options));
+    std::fprintf(stderr, "eval lstm: %.1f s horizon: %d networks trained in %.1f s\n", h, networks.back().count,
+                 networks.back().wall_s);
+  }
+  const auto start = Clock::now();
+  const std::vector<std::vector<MotionErrors>> errors = evaluate_motions(test, test_sub, library, networks, options);
+  std::fprintf(stderr, "eval lstm: %zu test motions evaluated in %.1f s\n", test.size(),
+               std::chrono::duration<double>(Clock::now() - start).count());
+  for (std::size_t h = 0; h < options.horizons_s.size(); ++h) {
     Accumulator acc = make_accumulator(options);
-    const Networks nets = train_networks(train_sub, window_of(h, options.rate_hz), options);
-    acc.n_networks = nets.count, acc.train_s = nets.wall_s, acc.loss_sum = nets.loss_sum;
-    std::fprintf(stderr, "eval lstm: %.1f s horizon: %d networks trained in %.1f s\n", h, nets.count, nets.wall_s);
-    for (std::size_t i = 0; i < test.size(); ++i) evaluate_motion(test[i], test_sub[i], library, nets, h, options, acc);
-    report.horizons.push_back(finish(acc, h, options));
+    acc.n_networks = networks[h].count, acc.train_s = networks[h].wall_s, acc.loss_sum = networks[h].loss_sum;
+    for (std::size_t i = 0; i < test.size(); ++i) append(acc, errors[i][h], test[i]);
+    report.horizons.push_back(finish(acc, options.horizons_s[h], options));
   }
   return report;
 }
@@ -273,14 +348,17 @@ ComparisonReport compare_loo(const std::vector<core::Motion>& motions_in, const 
     for (std::size_t j = 0; j < motions.size(); ++j)
       if (j != i) train.push_back(motions[j]), train_sub.push_back(sub[j]);
     const promp::TaskLibrary library = promp::train(train, options.promp.train);
+    std::vector<Networks> networks;
     for (std::size_t h = 0; h < options.horizons_s.size(); ++h) {
       const double horizon = options.horizons_s[h];
-      const Networks nets = train_networks(train_sub, window_of(horizon, options.rate_hz), options);
-      accs[h].n_networks += nets.count, accs[h].train_s += nets.wall_s, accs[h].loss_sum += nets.loss_sum;
+      networks.push_back(train_networks(train_sub, window_of(horizon, options.rate_hz), options));
+      accs[h].n_networks += networks[h].count, accs[h].train_s += networks[h].wall_s;
+      accs[h].loss_sum += networks[h].loss_sum;
       std::fprintf(stderr, "eval lstm: fold %zu/%zu, %.1f s horizon: %d networks trained in %.1f s\n", i + 1,
-                   motions.size(), horizon, nets.count, nets.wall_s);
-      evaluate_motion(motions[i], sub[i], library, nets, horizon, options, accs[h]);
+                   motions.size(), horizon, networks[h].count, networks[h].wall_s);
     }
+    const std::vector<MotionErrors> errors = evaluate_motion(motions[i], sub[i], library, networks, options);
+    for (std::size_t h = 0; h < options.horizons_s.size(); ++h) append(accs[h], errors[h], motions[i]);
   }
   for (std::size_t h = 0; h < options.horizons_s.size(); ++h)
     report.horizons.push_back(finish(accs[h], options.horizons_s[h], options));

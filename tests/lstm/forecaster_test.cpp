@@ -72,6 +72,23 @@ TEST(Forecaster, SameSeedSamePredictionsOtherSeedOther) {
   EXPECT_GT((pa - pc).cwiseAbs().maxCoeff(), 1e-6);
 }
 
+TEST(Forecaster, ANetworkTrainedInAGroupIsTheNetworkTrainedAlone) {
+  ForecasterOptions o = small();
+  o.epochs = 5;
+  const std::vector<Eigen::VectorXd> a = sines(3, 40), b = sines(6, 40);
+  const std::vector<Eigen::VectorXd> b3(b.begin() + 3, b.end());  // other phases, same lengths
+  o.seed = 11;
+  const Forecaster alone = Forecaster::train(a, o);
+  const std::vector<Forecaster> group = Forecaster::train_group({b3, a, a}, {5, 11, 12}, o);
+  ASSERT_EQ(group.size(), 3u);
+  Eigen::MatrixXd in(4, 5);
+  for (int j = 0; j < 4; ++j) in.row(j) = past_window(a[1], 8 + j, 5).transpose();
+  EXPECT_LT((alone.predict(in) - group[1].predict(in)).cwiseAbs().maxCoeff(), 1e-5);
+  EXPECT_GT((group[1].predict(in) - group[2].predict(in)).cwiseAbs().maxCoeff(), 1e-6);  // another seed
+  // unequal window counts cannot share a group
+  EXPECT_THROW(Forecaster::train_group({a, sines(3, 30)}, {1, 2}, o), std::invalid_argument);
+}
+
 TEST(Forecaster, PastWindowRestsAtTheFirstSampleAndBadInputThrows) {
   Eigen::VectorXd s(4);
   s << 1, 2, 3, 4;

@@ -37,6 +37,16 @@ class Forecaster {
   static Forecaster train(const std::vector<Eigen::VectorXd>& series, const ForecasterOptions& options,
                           TrainingLog* log = nullptr);
 
+  // trains independent networks at once, network g on series[g] with seeds[g] (options.seed ignored): the same
+  // networks as one train() call each (own parameters, own normalisation, own mini-batch order, own Adam
+  // moments), stacked into batched tensor operations, because at this size each libtorch operation costs far more
+  // in overhead than in arithmetic. Every network must have the same number of training windows (the same
+  // motions, another signal or seed); throws std::invalid_argument otherwise.
+  static std::vector<Forecaster> train_group(const std::vector<std::vector<Eigen::VectorXd>>& series,
+                                             const std::vector<std::uint64_t>& seeds,
+                                             const ForecasterOptions& options,
+                                             std::vector<TrainingLog>* logs = nullptr);
+
   // [in] inputs (n x k): n windows of the k newest samples, oldest first; returns (n x k): the next k samples of
   // each (column k - 1 is the sample k steps ahead)
   Eigen::MatrixXd predict(const Eigen::MatrixXd& inputs) const;
