@@ -12,7 +12,6 @@
 #include <cstdio>
 #include <exception>
 #include <mutex>
-#include <optional>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 #include <thread>

@@ -16,14 +16,16 @@ struct ForecasterOptions {
   int epochs = 100;
   int batch_size = 16;
   double learning_rate = 1e-3;  // Adam's (PyTorch's default; the paper gives none)
-  std::uint64_t seed = 1;       // initialisation (torch::manual_seed) and mini-batch shuffling
+  std::uint64_t seed = 1;       // initialisation and mini-batch order, both from core::PortableRandom(seed): not
+                                // torch::manual_seed, whose generator is global and would couple the networks
+                                // trained together (train_group) or concurrently
 };
 
 // what a training run measured
 struct TrainingLog {
   std::vector<double> epoch_loss;  // (epochs) mean squared error per epoch, on the normalised signal
   int n_windows = 0;               // training examples (input window, output window)
-  double train_time_s = 0.0;
+  double train_time_s = 0.0;       // wall time (of the whole group with train_group)
 };
 
 // a trained forecaster of one signal; immutable after training, safe to share between threads for predict()
