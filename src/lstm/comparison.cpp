@@ -291,7 +291,9 @@ void check_inputs(const std::vector<core::Motion>& motions, const ComparisonOpti
   if (options.seeds < 1) throw std::invalid_argument("eval lstm: --seeds must be at least 1");
   if (options.horizons_s.empty()) throw std::invalid_argument("eval lstm: no horizon");
   for (double h : options.horizons_s)
-    if (window_of(h, options.rate_hz) < 1) throw std::invalid_argument("eval lstm: a horizon below one sample");
+    if (window_of(h, options.rate_hz) < 1 || std::abs(h * options.rate_hz - window_of(h, options.rate_hz)) > 1e-6)
+      throw std::invalid_argument(
+          fmt::format("eval lstm: horizon {} s is not a whole number of the LSTM's {} Hz steps", h, options.rate_hz));
   if (motions.empty()) throw std::invalid_argument("eval lstm: no motions");
 }
 

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -64,6 +65,10 @@ TEST(Comparison, DelayedErrorOfARampIsSlopeTimesHorizonAndEveryPairIsTested) {
   EXPECT_EQ(r.horizons[1].n_motions, 1);
   ASSERT_EQ(r.horizons[1].skipped.size(), 1u);
   EXPECT_EQ(r.horizons[1].skipped.front(), "ramp/5");
+  // a horizon between two 10 Hz steps has no LSTM output: refused
+  ComparisonOptions odd = tiny();
+  odd.horizons_s = {1.05};
+  EXPECT_THROW(compare(train, test, odd), std::invalid_argument);
 }
 
 TEST(Comparison, SameSeedsSameReport) {
