@@ -274,8 +274,10 @@ std::string format_table(const CompensationReport& report) {
         return r && r->n_motions > 0 ? fmt::format("{:.3f} / {:.3f}", r->compensated_error * k, r->delayed_error * k)
                                      : std::string("-");
       };
-      std::string ratio = fmt::format("{:.2f}", all.compensated_error / all.delayed_error);
-      if (after && after->n_motions > 0) ratio += fmt::format(" {:.2f}", after->compensated_error / after->delayed_error);
+      // no ratio without a delayed error (a zero round trip)
+      auto ratio_of = [](double c, double d) { return d > 0.0 ? fmt::format("{:.2f}", c / d) : std::string("-"); };
+      std::string ratio = ratio_of(all.compensated_error, all.delayed_error);
+      if (after && after->n_motions > 0) ratio += " " + ratio_of(after->compensated_error, after->delayed_error);
       out += fmt::format("{:<16} {:>6} {:>19} {:>19} {:>8}\n", all.signal, cm ? "cm" : all.unit, cell(&all),
                          cell(after), ratio);
     }

@@ -168,12 +168,14 @@ std::vector<MotionErrors> evaluate_motion(const core::Motion& motion, const core
   std::vector<Eigen::MatrixXd> promp_pred(n_h, Eigen::MatrixXd::Zero(n_times, n_signals));
   Eigen::VectorXd at(static_cast<Eigen::Index>(n_h));
   Eigen::MatrixXd p;
+  promp::RecognitionOptions recognition = options.promp.recognition;  // as eval prediction and the compensator
+  if (recognition.alpha_columns.empty()) recognition.alpha_columns = promp::default_alpha_columns(library);
   for (int e = 0; e < n_times; ++e) {
     const double t = (j_first + e) / options.rate_hz;
     int n_obs = 0;
     while (n_obs < traj.n_samples() && t_rel(n_obs) <= t + 1e-9) ++n_obs;
     n_obs = std::max(n_obs, 1);
-    const promp::Recognition r = promp::recognise(library, t_rel, traj.values, n_obs, options.promp.recognition);
+    const promp::Recognition r = promp::recognise(library, t_rel, traj.values, n_obs, recognition);
     const promp::TaskModel& task = library.tasks[static_cast<std::size_t>(r.task)];
     promp::TaskPosterior posterior = promp::make_task_posterior(task);
     promp::condition_rows(task, posterior, r.alpha, t_rel, traj.values, 0, n_obs);
