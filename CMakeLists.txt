@@ -87,6 +87,9 @@ find_path(PRESCIENT_OSMESA_INCLUDE_DIR GL/osmesa.h REQUIRED)
 prescient_module(sim DEPS prescient_core mujoco::mujoco Eigen3::Eigen ${CMAKE_DL_LIBS})
 # wbc: the QP solver and the whole-body controller, whose kinematics are MuJoCo's (the plant's model)
 prescient_module(wbc DEPS prescient_core prescient_sim)
+# runtime: the operator and robot processes and the demo, the only place that wires the modules together
+prescient_module(runtime DEPS prescient_net prescient_compensate prescient_wbc prescient_retarget prescient_mocap
+                 prescient_eval Threads::Threads)
 
 # lstm: optional, only with libtorch. Its public headers hold no torch type; torch's headers are SYSTEM includes
 # (they do not pass -Wshadow/-Wconversion/-Wpedantic) and reach only src/lstm.
@@ -114,7 +117,7 @@ endif()
 
 # the umbrella library
 add_library(prescient INTERFACE)
-target_link_libraries(prescient INTERFACE prescient_core prescient_promp prescient_compensate prescient_eval prescient_wbc prescient_net prescient_mocap prescient_retarget prescient_generate)
+target_link_libraries(prescient INTERFACE prescient_core prescient_promp prescient_compensate prescient_eval prescient_wbc prescient_net prescient_mocap prescient_retarget prescient_generate prescient_runtime)
 
 # the CLI: one executable, one file per subcommand
 file(GLOB cli_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/apps/prescient/*.cpp")
@@ -154,6 +157,7 @@ if(PRESCIENT_BUILD_TESTS)
   prescient_tests(sim prescient_sim)
   prescient_tests(net prescient_net Threads::Threads)
   prescient_tests(mocap prescient_mocap)
+  prescient_tests(runtime prescient_runtime)
   if(PRESCIENT_HAVE_LSTM)
     prescient_tests(lstm prescient_lstm)
   endif()

@@ -1,0 +1,74 @@
+// runtime/protocol.hpp: what the operator and robot processes say to each other on top of net's packets — the
+// default ports, the layout of the robot's state vector, the stage time stamps that travel with every state
+// packet, and how RTP video datagrams are told apart from prescient packets on the same socket.
+//
+//   operator (--listen :47100)  --commands, link reports, sync-->  relay (:47101 | :47102)  --> robot (:47103)
+//   operator                    <--state, RTP video, sync------   relay                    <-- robot
+//
+// One UDP socket per process end carries everything; a datagram's first bytes say what it is: prescient packets
+// start with their magic ("PCMD", "PSTA", "PLNK", "PSYQ", "PSYR", little-endian u32), RTP (RFC 3550) starts with
+// version 2 in the top bits of byte 0 (0x80..0xBF) — no prescient magic starts with such a byte.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <span>
+
+namespace prescient::runtime {
+
+// default loopback ports (every process takes them as flags)
+inline constexpr std::uint16_t kOperatorPort = 47100;       // the operator's socket
+inline constexpr std::uint16_t kRelayOperatorPort = 47101;  // the relay's operator side (the operator sends here)
+inline constexpr std::uint16_t kRelayRobotPort = 47102;     // the relay's robot side (the robot sends here)
+inline constexpr std::uint16_t kRobotPort = 47103;          // the robot's socket
+
+// what a datagram is, from its first bytes
+enum class DatagramKind : std::uint8_t { kCommand, kState, kLinkReport, kSyncRequest, kSyncResponse, kRtp, kUnknown };
+DatagramKind classify(std::span<const std::uint8_t> datagram);
+const char* to_string(DatagramKind kind);
+
+// the robot's safety supervisor state, sent with every state packet
+enum class SafetyState : std::uint8_t {
+  kWaiting = 0,    // no command yet: holding the home posture
+  kEngaging = 1,   // ramping from where the robot is to the commanded reference
+  kTracking = 2,   // executing the (compensated or delayed) reference
+  kHolding = 3,    // commands stopped for longer than hold_after_s: holding the last safe reference
+  kReturning = 4,  // commands stopped for longer than return_after_s: ramping slowly to the safe posture
+  kSafe = 5,       // at the safe posture, waiting for commands (then kEngaging again)
+};
+const char* to_string(SafetyState state);
+
+// the values after the signals in a state packet (StateLayout::meta), in this order
+enum Meta : int {
+  kMetaMode = 0,            // compensate::Mode as a number
+  kMetaTask,                // recognised task index (-1: none)
+  kMetaAlpha,               // speed factor
+  kMetaTauF,                // robot's running estimate of tau_f [s]
+  kMetaTauB,                // tau_b the compensator anticipates [s] (from the operator's link reports)
+  kMetaSafety,              // SafetyState as a number
+  kMetaCompensated,         // 1 when this robot runs the compensator's reference, 0 when it runs the delayed command
+  kMetaFrameId,             // id of the newest camera frame rendered at or before this state (-1: none yet)
+  // stage time stamps of the command this state answers, robot clock, seconds relative to the state's
+  // robot_stamp_ns (negative: before it); NaN when unknown
+  kMetaCompensatorStart,    // the control tick began
+  kMetaCompensatorEnd,      // compensator done
+  kMetaControllerEnd,       // QP done, joint targets set
+  kMetaPhysicsEnd,          // the plant stepped the tick (state sampled: the state's stamp is this)
+  kMetaTickLate,            // how late the tick started against its schedule [s]
+  kMetaDeadlineMisses,      // ticks so far whose work ended after their deadline
+  kMetaTicks,               // ticks so far
+  kMetaCount
+};
+
+// the state vector: the robot's measured signals (the command's signals, same names and order), the reference it
+// tracked, the newest received (delayed) command, then the Meta values. 3N + kMetaCount values (N <= 80).
+struct StateLayout {
+  int n_signals = 0;
+  int actual() const { return 0; }
+  int reference() const { return n_signals; }
+  int delayed() const { return 2 * n_signals; }
+  int meta() const { return 3 * n_signals; }
+  int count() const { return 3 * n_signals + kMetaCount; }
+};
+
+}  // namespace prescient::runtime

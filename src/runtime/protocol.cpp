@@ -1,0 +1,46 @@
+// runtime/protocol.cpp: telling the link's datagrams apart.
+#include "prescient/runtime/protocol.hpp"
+
+#include "prescient/net/clock_sync.hpp"
+#include "prescient/net/command_packet.hpp"
+
+namespace prescient::runtime {
+
+DatagramKind classify(std::span<const std::uint8_t> datagram) {
+  if (datagram.size() >= 12 && (datagram[0] & 0xC0u) == 0x80u) return DatagramKind::kRtp;  // RTP v2 header: 12 bytes
+  if (datagram.size() < 4) return DatagramKind::kUnknown;
+  const std::uint32_t magic = net::wire::get_u32(datagram, 0);
+  if (magic == net::kCommandMagic) return DatagramKind::kCommand;
+  if (magic == net::kStateMagic) return DatagramKind::kState;
+  if (magic == net::kLinkReportMagic) return DatagramKind::kLinkReport;
+  if (magic == net::kSyncRequestMagic) return DatagramKind::kSyncRequest;
+  if (magic == net::kSyncResponseMagic) return DatagramKind::kSyncResponse;
+  return DatagramKind::kUnknown;
+}
+
+const char* to_string(DatagramKind kind) {
+  switch (kind) {
+    case DatagramKind::kCommand: return "command";
+    case DatagramKind::kState: return "state";
+    case DatagramKind::kLinkReport: return "link_report";
+    case DatagramKind::kSyncRequest: return "sync_request";
+    case DatagramKind::kSyncResponse: return "sync_response";
+    case DatagramKind::kRtp: return "rtp";
+    case DatagramKind::kUnknown: break;
+  }
+  return "unknown";
+}
+
+const char* to_string(SafetyState state) {
+  switch (state) {
+    case SafetyState::kWaiting: return "waiting";
+    case SafetyState::kEngaging: return "engaging";
+    case SafetyState::kTracking: return "tracking";
+    case SafetyState::kHolding: return "holding";
+    case SafetyState::kReturning: return "returning";
+    case SafetyState::kSafe: return "safe";
+  }
+  return "unknown";
+}
+
+}  // namespace prescient::runtime
