@@ -39,6 +39,12 @@ const char* mode_name(Mode mode) {
   return "?";
 }
 
+bool Compensator::set_backward_delay(CompensatorState& state, double tau_b_s) const {
+  if (!std::isfinite(tau_b_s) || tau_b_s < 0.0 || tau_b_s > config_.max_delay_s) return false;
+  state.tau_b_s = tau_b_s;
+  return true;
+}
+
 double blend_weight(double i, double n) {
   // S28: beta = 1 / (1 + exp(-12 (i / Delta y - 1/2)))
   if (n <= 0.0) return 1.0;
@@ -68,6 +74,7 @@ Compensator::Compensator(const promp::TaskLibrary& library, CompensatorConfig co
 CompensatorState Compensator::make_state(const Eigen::VectorXd& initial) const {
   if (initial.size() != n_signals_) throw std::invalid_argument("compensator: initial reference has the wrong size");
   CompensatorState s;
+  s.tau_b_s = config_.backward_total_s();
   s.delay_ring.assign(static_cast<std::size_t>(config_.delay_window), 0.0);
   s.delay_scratch.assign(static_cast<std::size_t>(config_.delay_window), 0.0);
   s.seen.assign(kSeenSize, 0);
@@ -277,7 +284,7 @@ void Compensator::update_motion(CompensatorState& s, double operator_now_s) cons
         s.phase = 0.0;
         s.next_refine_s = operator_now_s + config_.refine_period_s;
         // blend set-up (S28): Delta y between the delayed command and the first prediction
-        predict_at(s, target_phase(s, operator_now_s + config_.backward_total_s()), s.last_prediction,
+        predict_at(s, target_phase(s, operator_now_s + s.tau_b_s), s.last_prediction,
                    s.posterior.scratch);
         if (config_.anchor_to_observation) {
           predict_at(s, target_phase(s, s.newest.stamp_s), s.anchor, s.posterior.scratch);
@@ -350,7 +357,7 @@ void Compensator::step(CompensatorState& s, std::span<const CommandPacket> arriv
   for (int c = 0; c < n_signals_; ++c) out.delayed(c) = s.newest.reference[static_cast<std::size_t>(c)];
   const bool predicting = s.mode == Mode::kTransition || s.mode == Mode::kCompensated;
   Eigen::VectorXd& phi = s.posterior.scratch;
-  const double tau_b = config_.backward_total_s();
+  const double tau_b = s.tau_b_s;
   if (predicting) {
     // S26: the sample at t* + tau_f + tau_b = (now - t0) + tau_b, never running backwards within a motion
     s.phase = std::max(s.phase, target_phase(s, now + tau_b));

@@ -767,5 +767,37 @@ TEST(CompensatorMotions, TwoMotionsSeparatedByARestAreBothRecognised) {
   report("second_motion_ratio", a.compensated_rms / a.delayed_rms);
 }
 
+// ------------------------------------------------------------------------------------ backward delay at run time
+
+// the robot learns tau_b from the operator's link reports: a state told tau_b = 0.5 s behaves exactly like one
+// configured with it, and an absurd value is refused without effect
+TEST(CompensatorBackwardDelay, SetAtRunTimeEqualsConfiguredAndRefusesAbsurdValues) {
+  const Variant v = test_variant(11);
+  double m0 = 0.0;
+  const Script s = one_motion("reach_up", v, 1.0, 2.0, &m0);
+  const int n_ticks = tick_of(s.duration_s());
+  const Batches b = batches(s, constant_delays(s, 0.5), n_ticks);
+  const Compensator configured(library(), config_with(0.5)), told(library(), config_with(0.0));
+  const TickLog expected = run(configured, b, s.sample(0));
+
+  CompensatorState state = told.make_state(s.sample(0));
+  EXPECT_DOUBLE_EQ(state.tau_b_s, 0.0);
+  EXPECT_FALSE(told.set_backward_delay(state, std::nan("")));
+  EXPECT_FALSE(told.set_backward_delay(state, -0.1));
+  EXPECT_FALSE(told.set_backward_delay(state, 1e6));
+  EXPECT_DOUBLE_EQ(state.tau_b_s, 0.0);
+  ASSERT_TRUE(told.set_backward_delay(state, 0.5));
+  TickOutput out = told.make_output();
+  double max_diff = 0.0;
+  int compensated = 0;
+  for (int j = 0; j < n_ticks; ++j) {
+    told.step(state, b[static_cast<std::size_t>(j)], kTick * j, out);
+    max_diff = std::max(max_diff, (out.reference.transpose() - expected.reference.row(j)).cwiseAbs().maxCoeff());
+    compensated += out.mode == Mode::kCompensated;
+  }
+  EXPECT_GT(compensated, 50);
+  EXPECT_EQ(max_diff, 0.0);
+}
+
 }  // namespace
 }  // namespace prescient::compensate

@@ -112,6 +112,8 @@ struct PacketStats {
 // the running state of one compensator (make_state)
 struct CompensatorState {
   // packets and delay
+  double tau_b_s = 0.0;               // the backward delay anticipated (S26): config's tau_b,D + d at make_state,
+                                      // then what set_backward_delay last took (the link's own figure)
   std::vector<double> delay_ring;     // (delay_window) last tau_f values
   std::vector<double> delay_scratch;  // (delay_window)
   int delay_count = 0, delay_next = 0;
@@ -178,6 +180,9 @@ class Compensator {
   // an output sized for this compensator
   TickOutput make_output() const;
 
+  // the backward delay tau_b = tau_b,D + d to anticipate from now on, as the operator's link reports measure it
+  // (Appendix III-C); false, and the old value kept, when it is not finite, negative or over max_delay_s
+  bool set_backward_delay(CompensatorState& state, double tau_b_s) const;
   // one tick at robot clock robot_time_s with the packets that arrived since the last tick (any order)
   void step(CompensatorState& state, std::span<const CommandPacket> arrived, double robot_time_s,
             TickOutput& out) const;
