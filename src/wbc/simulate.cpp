@@ -7,33 +7,11 @@
 #include <string>
 
 #include "prescient/core/error.hpp"
+#include "prescient/wbc/signal_probe.hpp"
 
 namespace prescient::wbc {
 
 namespace {
-
-// the signal a reference column names, as the robot does it
-enum class Signal { kComX, kComY, kComZ, kWaistZ, kRightHand, kLeftHand, kJoint, kUnknown };
-
-struct ColumnSignal {
-  Signal signal = Signal::kUnknown;
-  int index = 0;  // axis of a hand, joint index
-};
-
-ColumnSignal column_signal(const std::string& name) {
-  if (name == "com_x") return {Signal::kComX, 0};
-  if (name == "com_y") return {Signal::kComY, 0};
-  if (name == "com_z") return {Signal::kComZ, 0};
-  if (name == "waist_z") return {Signal::kWaistZ, 0};
-  for (int axis = 0; axis < 3; ++axis) {
-    const std::string suffix(1, static_cast<char>('x' + axis));
-    if (name == "right_hand_" + suffix) return {Signal::kRightHand, axis};
-    if (name == "left_hand_" + suffix) return {Signal::kLeftHand, axis};
-  }
-  const int joint = sim::joint_index(name);
-  if (joint >= 0) return {Signal::kJoint, joint};
-  return {};
-}
 
 // 3 s² - 2 s³ and its derivative: a smooth blend from 0 to 1
 double smoothstep(double s) { return s * s * (3.0 - 2.0 * s); }
