@@ -623,8 +623,8 @@ RobotReport RobotNode::run(const std::atomic<bool>& stop_requested, const std::f
     meta[kMetaSafety] = static_cast<double>(safety_state);
     meta[kMetaCompensated] = cfg.compensate ? 1.0 : 0.0;
     meta[kMetaFrameId] = last_frame_id;
-    meta[kMetaCompensatorStart] = pub.valid ? pub.start_s - stamp_s : kNan;
-    meta[kMetaCompensatorEnd] = pub.valid ? pub.end_s - stamp_s : kNan;
+    meta[kMetaCompensatorStart] = pub.valid ? pub.start_s - stamp_s : 0.0;
+    meta[kMetaCompensatorEnd] = pub.valid ? pub.end_s - stamp_s : 0.0;
     meta[kMetaControllerEnd] = static_cast<double>(controller_ns - physics_ns) * 1e-9;
     meta[kMetaPhysicsEnd] = 0.0;
     meta[kMetaTickLate] = static_cast<double>(start_ns - scheduled) * 1e-9;
@@ -646,7 +646,7 @@ RobotReport RobotNode::run(const std::atomic<bool>& stop_requested, const std::f
       if (end_ns > scheduled + dt_ns) ++report.deadline_misses;
       report.tick_late_s.add(late);
       report.tick_work_s.add(work);
-      report.predictor_age_s.add(pub.valid ? now_s - pub.end_s : kNan);
+      if (pub.valid) report.predictor_age_s.add(now_s - pub.end_s);
       report.safety_time_s[static_cast<std::size_t>(safety_state)] += dt;
       report.tau_b_s = pub.tau_b_s;
       report.safety = safety.counters();

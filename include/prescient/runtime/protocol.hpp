@@ -49,7 +49,7 @@ enum Meta : int {
   kMetaCompensated,         // 1 when this robot runs the compensator's reference, 0 when it runs the delayed command
   kMetaFrameId,             // id of the newest camera frame rendered at or before this state (-1: none yet)
   // stage time stamps of the command this state answers, robot clock, seconds relative to the state's
-  // robot_stamp_ns (negative: before it); NaN when unknown
+  // robot_stamp_ns (negative: before it); 0 when unknown (no prediction yet: a packet never carries a NaN)
   kMetaCompensatorStart,    // the control tick began
   kMetaCompensatorEnd,      // compensator done
   kMetaControllerEnd,       // QP done, joint targets set
