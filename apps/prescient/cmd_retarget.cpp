@@ -10,7 +10,6 @@
 #include "prescient/core/csv.hpp"
 #include "prescient/core/dataset.hpp"
 #include "prescient/core/error.hpp"
-#include "prescient/core/xsens.hpp"
 #include "prescient/retarget/retarget.hpp"
 
 namespace prescient::cli {
@@ -67,7 +66,7 @@ void register_retarget(CLI::App& app) {
   cmd->callback([a] {
     const retarget::RetargetModel model = retarget::make_retarget_model(retarget::load_default_robot_home());
     auto one = [&](const fs::path& in, const fs::path& out) {
-      const core::Trajectory reference = retarget::retarget_trajectory(model, core::read_xsens_segments(in, a->rate_hz));
+      const core::Trajectory reference = retarget::retarget_recording(model, in, a->rate_hz);
       core::write_csv(out, reference);
       std::fprintf(stderr, "%s -> %s (%d samples, %.2f s)\n", in.string().c_str(), out.string().c_str(),
                    reference.n_samples(), reference.duration_s());

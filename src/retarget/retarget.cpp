@@ -4,8 +4,11 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <stdexcept>
+#include <string>
 
 #include "prescient/core/error.hpp"
+#include "prescient/core/xsens.hpp"
 
 namespace prescient::retarget {
 
@@ -164,21 +167,55 @@ core::Trajectory retarget_trajectory(const RetargetModel& model, const core::Tra
   out.values.resize(segments.n_samples(), static_cast<Eigen::Index>(out.names.size()));
   RetargetState state = make_retarget_state();
   BodyPose pose;
+  Eigen::VectorXd row(static_cast<Eigen::Index>(out.names.size()));  // scratch: values is column-major
   for (int i = 0; i < segments.n_samples(); ++i) {
     read_pose(segments, columns, i, pose);
     const RobotReference r = retarget_step(model, state, pose);
-    auto row = out.values.row(i);
-    row(0) = r.com_x_m;
-    row(1) = r.com_y_m;
-    row(2) = r.com_z_m;
-    row(3) = r.waist_z_m;
-    row.segment<3>(4) = r.right_hand_m.transpose();
-    row.segment<3>(7) = r.left_hand_m.transpose();
-    for (std::size_t k = 0; k < kPostureJoints.size(); ++k) {
-      row(10 + static_cast<Eigen::Index>(k)) = r.posture_rad[k];
-    }
+    write_reference(r, std::span<double>(row.data(), static_cast<std::size_t>(row.size())));
+    out.values.row(i) = row.transpose();
   }
   return out;
+}
+
+void write_reference(const RobotReference& r, std::span<double> row) {
+  if (row.size() != reference_signal_names().size()) {
+    throw std::invalid_argument("write_reference: row of " + std::to_string(row.size()) + " values, expected " +
+                                std::to_string(reference_signal_names().size()));
+  }
+  row[0] = r.com_x_m;
+  row[1] = r.com_y_m;
+  row[2] = r.com_z_m;
+  row[3] = r.waist_z_m;
+  for (std::size_t k = 0; k < 3; ++k) {
+    row[4 + k] = r.right_hand_m(static_cast<Eigen::Index>(k));
+    row[7 + k] = r.left_hand_m(static_cast<Eigen::Index>(k));
+  }
+  for (std::size_t k = 0; k < kPostureJoints.size(); ++k) {
+    row[10 + k] = r.posture_rad[k];
+  }
+}
+
+core::Trajectory retarget_recording(const RetargetModel& model, const std::filesystem::path& segments_csv,
+                                    double rate_hz) {
+  return retarget_trajectory(model, core::read_xsens_segments(segments_csv, rate_hz));
+}
+
+std::vector<core::Motion> load_retargeted_dataset(const RetargetModel& model, const std::filesystem::path& path,
+                                                  const core::LoadOptions& options) {
+  core::LoadOptions xsens = options;
+  if (xsens.rate_hz <= 0.0) xsens.rate_hz = 60.0;
+  std::vector<core::Motion> motions = core::load_dataset(path, xsens);
+  for (core::Motion& motion : motions) {
+    const std::filesystem::path source = motion.trajectory.source;
+    if (core::detect_format(source.parent_path()) != core::DatasetFormat::kXsens) {
+      throw core::InputError(source.parent_path().string(),
+                             "not Xsens segment exports (pN.csv with 161 columns): nothing to retarget");
+    }
+    std::string source_name = motion.trajectory.source;
+    motion.trajectory = retarget_recording(model, source, xsens.rate_hz);
+    motion.trajectory.source = std::move(source_name);
+  }
+  return motions;
 }
 
 }  // namespace prescient::retarget
