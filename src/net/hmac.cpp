@@ -70,12 +70,17 @@ bool HmacKey::verify(std::span<const std::uint8_t> message, std::span<const std:
   return CRYPTO_memcmp(expected.data(), tag.data(), kHmacBytes) == 0;
 }
 
-HmacKey load_hmac_key(const std::string& path) {
+std::vector<std::uint8_t> read_hmac_key_bytes(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw core::InputError(path, "cannot open the key file");
   std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   while (!bytes.empty() && (bytes.back() == '\n' || bytes.back() == '\r')) bytes.pop_back();
   if (bytes.empty()) throw core::InputError(path, "the key file is empty");
+  return bytes;
+}
+
+HmacKey load_hmac_key(const std::string& path) {
+  const std::vector<std::uint8_t> bytes = read_hmac_key_bytes(path);
   return HmacKey(std::span<const std::uint8_t>(bytes));
 }
 

@@ -7,6 +7,7 @@
 #include <span>
 #include <string>
 #include <string_view>
+#include <vector>
 
 // OpenSSL's MAC context, opaque here
 struct evp_mac_ctx_st;
@@ -43,5 +44,7 @@ class HmacKey {
 // a key read from a file (its bytes as they are, trailing newlines removed); throws core::InputError naming the
 // file when it is missing or empty
 HmacKey load_hmac_key(const std::string& path);
+// the key bytes of such a file (for a process that needs one HmacKey per thread), with the same checks
+std::vector<std::uint8_t> read_hmac_key_bytes(const std::string& path);
 
 }  // namespace prescient::net
