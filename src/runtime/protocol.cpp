@@ -43,4 +43,26 @@ const char* to_string(SafetyState state) {
   return "unknown";
 }
 
+const char* meta_name(int meta) {
+  switch (meta) {
+    case kMetaMode: return "mode";
+    case kMetaTask: return "task";
+    case kMetaAlpha: return "alpha";
+    case kMetaTauF: return "tau_f_s";
+    case kMetaTauB: return "tau_b_s";
+    case kMetaSafety: return "safety";
+    case kMetaCompensated: return "compensated";
+    case kMetaFrameId: return "frame_id";
+    case kMetaCompensatorStart: return "compensator_start_s";
+    case kMetaCompensatorEnd: return "compensator_end_s";
+    case kMetaControllerEnd: return "controller_end_s";
+    case kMetaPhysicsEnd: return "physics_end_s";
+    case kMetaTickLate: return "tick_late_s";
+    case kMetaDeadlineMisses: return "deadline_misses";
+    case kMetaTicks: return "ticks";
+    default: break;
+  }
+  return "unknown";
+}
+
 }  // namespace prescient::runtime

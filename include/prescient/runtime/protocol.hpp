@@ -60,6 +60,10 @@ enum Meta : int {
   kMetaCount
 };
 
+// the column name of a Meta value in logs: "mode", "task", "alpha", "tau_f_s", ..., "ticks" (the enumerator without
+// kMeta, snake case, _s where the value is in seconds); "unknown" out of range
+const char* meta_name(int meta);
+
 // the state vector: the robot's measured signals (the command's signals, same names and order), the reference it
 // tracked, the newest received (delayed) command, then the Meta values. 3N + kMetaCount values (N <= 80).
 struct StateLayout {
