@@ -462,6 +462,7 @@ struct OperatorNode::Impl {
 
   // -- send thread --------------------------------------------------------------------------------------------
 
+  // sends row as the command of tick; capture_ns: when its values were captured (-1: not a new capture)
   void send_row(std::int64_t tick, std::span<const double> row, int motion, Segment segment, double motion_time_s,
                 std::int64_t capture_ns) {
     const std::int64_t now = clock.now_ns();
@@ -477,7 +478,7 @@ struct OperatorNode::Impl {
       ++send_errors;
     }
     commands_sent.fetch_add(1);
-    capture_to_send_s.add(static_cast<double>(clock.now_ns() - capture_ns) * 1e-9);
+    if (capture_ns >= 0) capture_to_send_s.add(static_cast<double>(clock.now_ns() - capture_ns) * 1e-9);
   }
 
   // sleeps until tick k is due; returns the tick to run (k, or later when periods were missed), or -1 to stop
@@ -514,7 +515,7 @@ struct OperatorNode::Impl {
     CommandSlot::Snapshot frame;
     const LiveMvnConfig& lc = *config.live;
     const std::int64_t tail_ticks = std::llround(config.tail_s * config.rate_hz);
-    std::int64_t tail_end = -1;
+    std::int64_t tail_end = -1, last_frame = -1;
     for (std::int64_t k = 0;;) {
       k = wait_for_tick(k);
       if (k < 0 || (tail_end >= 0 && k >= tail_end)) break;
@@ -529,9 +530,11 @@ struct OperatorNode::Impl {
       const bool ended = (lc.duration_s > 0.0 && static_cast<double>(now - first) * 1e-9 >= lc.duration_s) ||
                          static_cast<double>(now - frame.stamp_ns) * 1e-9 >= lc.timeout_s;
       if (ended && tail_end < 0) tail_end = k + tail_ticks;
+      // capture -> send counts a frame's first send only (a held frame is not a new capture)
       send_row(k, std::span<const double>(frame.values.data(), static_cast<std::size_t>(n_signals)), 0,
                tail_end >= 0 ? Segment::kTail : Segment::kLive, static_cast<double>(now - first) * 1e-9,
-               frame.stamp_ns);
+               frame.tick != last_frame ? frame.stamp_ns : -1);
+      last_frame = frame.tick;
       ++k;
     }
   }
