@@ -195,6 +195,13 @@ if(PRESCIENT_BUILD_TESTS)
   add_test(NAME cli.relay_runs COMMAND prescient_cli relay --to-robot 127.0.0.1:9 --duration 0.3 --quiet
            --outage 0.1:0.1 --report "${cli_dir}/relay.json")
   set_tests_properties(cli.relay_runs PROPERTIES PASS_REGULAR_EXPRESSION "forward_received=0")
+  # the operator process: its flags, and a missing input refused with exit code 2, the file named, nothing written
+  add_test(NAME cli.operator_help COMMAND prescient_cli operator --help)
+  set_tests_properties(cli.operator_help PROPERTIES PASS_REGULAR_EXPRESSION "--jitter-buffer-s")
+  add_test(NAME cli.operator_refuses_missing_input
+           COMMAND sh -c "\"$<TARGET_FILE:prescient_cli>\" operator \"${cli_dir}/absent_motions\" --out \"${cli_dir}/op_absent\" --quiet 2>&1; echo exit=$?; if [ -e \"${cli_dir}/op_absent\" ]; then echo half-written; fi")
+  set_tests_properties(cli.operator_refuses_missing_input PROPERTIES PASS_REGULAR_EXPRESSION "absent_motions.*exit=2"
+                       FAIL_REGULAR_EXPRESSION "half-written")
   add_test(NAME cli.clock_sync_help COMMAND prescient_cli clock-sync --help)
   set_tests_properties(cli.clock_sync_help PROPERTIES PASS_REGULAR_EXPRESSION "--drift-ppm")
   add_test(NAME cli.relay_refuses_bad_outage COMMAND prescient_cli relay --to-robot 127.0.0.1:9 --outage 3)

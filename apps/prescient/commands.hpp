@@ -20,6 +20,7 @@ void register_plot(CLI::App& app);
 void register_relay(CLI::App& app);
 void register_clock_sync(CLI::App& app);
 void register_sim(CLI::App& app);
+void register_operator(CLI::App& app);
 // `eval lstm`, on the `eval` subcommand (cmd_eval_lstm.cpp; says so when the build has no LSTM)
 void register_eval_lstm(CLI::App& eval);
 // further subcommands register here

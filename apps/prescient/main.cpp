@@ -30,6 +30,7 @@ int main(int argc, char** argv) {
   prescient::cli::register_relay(app);
   prescient::cli::register_clock_sync(app);
   prescient::cli::register_sim(app);
+  prescient::cli::register_operator(app);
 
   try {
     app.parse(argc, argv);
