@@ -341,6 +341,7 @@ struct OperatorNode::Impl {
   std::atomic<bool> sending_done{false};
   std::atomic<bool> receive_stop{false};
   std::atomic<bool> abort_send{false};
+  bool stopped = false;  // the caller's stop flag ended the run before the schedule did
   std::exception_ptr send_error, receive_error, mvn_error;
   std::mutex error_mutex;
 
@@ -816,6 +817,7 @@ void OperatorNode::run(const std::atomic<bool>& stop) {
       break;
     }
   }
+  m.stopped = stop.load();
   m.receive_stop.store(true);
   sender.join();
   if (mvn.joinable()) mvn.join();
@@ -921,6 +923,7 @@ nlohmann::json OperatorNode::summary() const {
     j["live"] = live;
   }
   j["log_rows"] = m.log.n_rows();
+  j["stopped_early"] = m.stopped;
   j["listen"] = m.socket.local_endpoint().to_string();
   j["relay"] = m.config.relay.to_string();
   j["hmac"] = m.send_key.has_value();

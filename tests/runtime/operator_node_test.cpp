@@ -25,6 +25,7 @@
 #include "prescient/net/clock_sync.hpp"
 #include "prescient/net/command_packet.hpp"
 #include "prescient/net/hmac.hpp"
+#include "prescient/net/relay.hpp"
 #include "prescient/net/udp_socket.hpp"
 #include "prescient/runtime/protocol.hpp"
 
@@ -78,9 +79,10 @@ struct ReceivedCommand {
 // asked, injects forged and garbage datagrams toward the operator
 class FakeRobot {
  public:
-  FakeRobot(int n_signals, const std::vector<std::uint8_t>& key)
+  // delay_s: how long a state is held before it is sent (the backward delay, when no relay runs)
+  FakeRobot(int n_signals, const std::vector<std::uint8_t>& key, double delay_s = kBackwardDelayS)
       : robot_clock_(steady_, kRobotOffsetNs, 0.0), socket_(net::Endpoint{net::kLoopbackAddress, 0}),
-        layout_{n_signals} {
+        layout_{n_signals}, delay_ns_(std::llround(delay_s * 1e9)) {
     if (!key.empty()) key_.emplace(std::span<const std::uint8_t>(key));
   }
   ~FakeRobot() { stop(); }
@@ -124,7 +126,7 @@ class FakeRobot {
     std::vector<std::uint8_t> bytes(net::kMaxStateBytes);
     bytes.resize(net::encode_state(s, key_ ? &*key_ : nullptr, bytes));
     if (s.sequence % 50 == 10) sent_for_replay_.push_back({now, bytes});
-    pending_.push_back({now + std::llround(kBackwardDelayS * 1e9), std::move(bytes)});
+    pending_.push_back({now + delay_ns_, std::move(bytes)});
   }
 
   void inject(std::int64_t now) {
@@ -225,6 +227,7 @@ class FakeRobot {
   net::SkewedClock robot_clock_;
   net::UdpSocket socket_;
   StateLayout layout_;
+  std::int64_t delay_ns_ = 0;
   std::optional<net::HmacKey> key_;
   net::Endpoint operator_;
   bool inject_ = false;
@@ -400,6 +403,60 @@ TEST(OperatorNode, ForgedAndGarbageDatagramsAreCountedAndDropped) {
               static_cast<unsigned long long>(robot.injected_replays),
               static_cast<unsigned long long>(robot.injected_garbage),
               static_cast<unsigned long long>(robot.injected_commands), log.n_rows());
+}
+
+TEST(OperatorNode, ThroughTheRelayCommandsTakeTauFAndStatesPlayAtTheirStampPlusTauBPlusD) {
+  // operator -> relay (tau_f,D 0.3 s, sigma 0.02 s; backward 0.2 s; sync packets undelayed) -> fake robot (no delay)
+  FakeRobot robot(3, {}, 0.0);
+  net::RelayConfig rc;
+  rc.to_robot = robot.endpoint();
+  rc.link.forward_delay_s = 0.3;
+  rc.link.forward_jitter_s = 0.02;
+  rc.link.backward_delay_s = kBackwardDelayS;
+  net::Relay relay(rc);
+  OperatorConfig config;
+  config.listen = net::Endpoint{net::kLoopbackAddress, 0};
+  config.relay = relay.operator_endpoint();
+  config.backward_delay_s = kBackwardDelayS;
+  config.jitter_buffer_s = kJitterBufferS;
+  config.progress = false;
+  OperatorNode node(config, two_motions());
+  std::atomic<bool> relay_stop{false}, stop{false};
+  std::thread relay_thread([&] { relay.run(relay_stop, 0.0, false); });
+  robot.start(relay.robot_endpoint(), false);
+  node.run(stop);
+  robot.stop();
+  relay_stop.store(true);
+  relay_thread.join();
+  // forward: every command delayed by about tau_f,D (same steady clock on both ends)
+  ASSERT_GT(robot.commands.size(), 300u);
+  double forward_mean_s = 0.0;
+  for (const ReceivedCommand& c : robot.commands)
+    forward_mean_s += static_cast<double>(c.arrival_ns - c.command.operator_stamp_ns) * 1e-9;
+  forward_mean_s /= static_cast<double>(robot.commands.size());
+  EXPECT_NEAR(forward_mean_s, 0.3, 0.02);
+  // backward: the sync crossed the relay; states play at their true stamp + tau_b,D + d
+  const nlohmann::json s = node.summary();
+  EXPECT_NEAR(s["clock_sync"]["offset_s"].get<double>(), 2.0, 2e-3);
+  EXPECT_EQ(s["jitter_buffer"]["late"].get<int>(), 0);
+  const OperatorLog& log = node.log();
+  ASSERT_GT(log.n_rows(), 100);
+  const int stamp = log.column("robot_stamp_s"), playout = log.column("playout_s");
+  const int round_trip_from = log.column("command_stamp_s"), t = log.column("t_s");
+  const double start_s = static_cast<double>(node.start_ns()) * 1e-9;
+  double worst_ms = 0.0, round_trip_s = 0.0;
+  for (int row = 0; row < log.n_rows(); ++row) {
+    const double true_stamp_s = log.at(row, stamp) - static_cast<double>(kRobotOffsetNs) * 1e-9 - start_s;
+    worst_ms = std::max(worst_ms, std::abs(log.at(row, playout) - (true_stamp_s + 0.25)) * 1e3);
+    round_trip_s += log.at(row, t) - log.at(row, round_trip_from);
+  }
+  round_trip_s /= log.n_rows();
+  EXPECT_LT(worst_ms, 3.0);
+  // a state answers the newest command the robot had: tau_f + tau_b,D + d, plus up to a state period
+  EXPECT_NEAR(round_trip_s, 0.3 + 0.25, 0.03);
+  std::printf("through the relay: forward %.4f s, %d rows, |playout - (true stamp + 0.25 s)| <= %.3f ms, round trip "
+              "%.4f s, sync offset %.6f s\n",
+              forward_mean_s, log.n_rows(), worst_ms, round_trip_s, s["clock_sync"]["offset_s"].get<double>());
 }
 
 TEST(OperatorNode, OutputsAreOneCsvRowPerStateAndTheSummary) {
