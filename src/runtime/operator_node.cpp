@@ -792,6 +792,7 @@ OperatorNode::OperatorNode(const OperatorConfig& config, Schedule schedule, Vide
 OperatorNode::~OperatorNode() = default;
 
 const net::Endpoint& OperatorNode::local_endpoint() const { return impl_->socket.local_endpoint(); }
+const net::Endpoint& OperatorNode::mvn_endpoint() const { return impl_->mvn_endpoint; }
 std::int64_t OperatorNode::start_ns() const { return impl_->start_ns; }
 const Schedule& OperatorNode::schedule() const { return impl_->schedule; }
 const OperatorLog& OperatorNode::log() const { return impl_->log; }

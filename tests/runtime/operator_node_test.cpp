@@ -22,11 +22,14 @@
 #include <vector>
 
 #include "prescient/core/error.hpp"
+#include "prescient/mocap/recording.hpp"
+#include "prescient/mocap/stream.hpp"
 #include "prescient/net/clock_sync.hpp"
 #include "prescient/net/command_packet.hpp"
 #include "prescient/net/hmac.hpp"
 #include "prescient/net/relay.hpp"
 #include "prescient/net/udp_socket.hpp"
+#include "prescient/retarget/retarget.hpp"
 #include "prescient/runtime/protocol.hpp"
 
 namespace prescient::runtime {
@@ -457,6 +460,78 @@ TEST(OperatorNode, ThroughTheRelayCommandsTakeTauFAndStatesPlayAtTheirStampPlusT
   std::printf("through the relay: forward %.4f s, %d rows, |playout - (true stamp + 0.25 s)| <= %.3f ms, round trip "
               "%.4f s, sync offset %.6f s\n",
               forward_mean_s, log.n_rows(), worst_ms, round_trip_s, s["clock_sync"]["offset_s"].get<double>());
+}
+
+TEST(OperatorNode, LiveMvnFramesAreRetargetedAndCommandedInOrder) {
+  // 60 frames of p1.csv streamed as MVN datagrams at 60 Hz to the node's live input
+  const mocap::Recording recording =
+      mocap::load_recording(std::string(PRESCIENT_SOURCE_DIR) + "/data/putaside_box/p1.csv", 60.0);
+  mocap::StreamOptions options;
+  options.max_frames = 60;
+  const int n = static_cast<int>(retarget::reference_signal_names().size());
+  // what the node should command: each frame as the stream carries it (float32), retargeted from frame 0
+  const retarget::RetargetModel model = retarget::make_retarget_model(retarget::load_default_robot_home());
+  retarget::RetargetState rs = retarget::make_retarget_state();
+  std::vector<std::vector<double>> expected;
+  for (int k = 0; k < 60; ++k) {
+    mocap::BodyFrame frame;
+    mocap::read_stream_frame(recording, options, k, frame);
+    frame = mocap::round_to_float32(frame);
+    retarget::BodyPose pose;
+    pose.position_m = frame.segment_position_m;
+    pose.orientation_wxyz = frame.segment_orientation_wxyz;
+    std::vector<double> row(static_cast<std::size_t>(n));
+    retarget::write_reference(retarget::retarget_step(model, rs, pose), row);
+    expected.push_back(row);
+  }
+  FakeRobot robot(n, {});
+  OperatorConfig config;
+  config.listen = net::Endpoint{net::kLoopbackAddress, 0};
+  config.relay = robot.endpoint();
+  config.backward_delay_s = kBackwardDelayS;
+  config.jitter_buffer_s = kJitterBufferS;
+  config.tail_s = 0.3;
+  config.progress = false;
+  config.live = LiveMvnConfig{net::Endpoint{net::kLoopbackAddress, 0}, 0.0, 0.3, 60.0};
+  OperatorNode node(config, Schedule{});
+  robot.start(node.local_endpoint(), false);
+  std::atomic<bool> stop{false};
+  std::thread streamer([&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    net::UdpSocket socket(net::Endpoint{net::kLoopbackAddress, 0});
+    mocap::MonotonicClock clock;
+    mocap::stream_recording(recording, options, socket, node.mvn_endpoint(), clock);
+  });
+  node.run(stop);
+  streamer.join();
+  robot.stop();
+  ASSERT_GT(robot.commands.size(), 60u);
+  int frame = 0, distinct = 1;
+  for (std::size_t i = 0; i < robot.commands.size(); ++i) {
+    const net::Command& c = robot.commands[i].command;
+    ASSERT_EQ(c.count, n);
+    const auto equals = [&](int k) {
+      return std::equal(c.reference.begin(), c.reference.begin() + n, expected[static_cast<std::size_t>(k)].begin());
+    };
+    if (i == 0) {
+      while (frame < 60 && !equals(frame)) ++frame;
+      ASSERT_LE(frame, 1) << "the first command is not the first frame";
+      continue;
+    }
+    if (equals(frame)) continue;
+    int next = frame + 1;
+    while (next < 60 && !equals(next)) ++next;
+    ASSERT_LT(next, 60) << "command " << i << " is no later frame's reference";
+    frame = next;
+    ++distinct;
+  }
+  EXPECT_EQ(frame, 59);
+  EXPECT_GE(distinct, 50);
+  const nlohmann::json s = node.summary();
+  EXPECT_EQ(s["live"]["frames"].get<int>(), 60);
+  std::printf("live: 60 frames streamed, %zu commands, %d distinct frames commanded in order, capture -> send mean "
+              "%.3f ms\n", robot.commands.size(), distinct,
+              s["latency_s"]["capture_to_send"]["mean"].get<double>() * 1e3);
 }
 
 TEST(OperatorNode, OutputsAreOneCsvRowPerStateAndTheSummary) {

@@ -158,6 +158,8 @@ class OperatorNode {
 
   // the bound socket (its port when 0 was asked)
   const net::Endpoint& local_endpoint() const;
+  // the live input's bound socket (port 0 without live input)
+  const net::Endpoint& mvn_endpoint() const;
   // runs the node; returns when done or when stop is set (then within ~50 ms)
   void run(const std::atomic<bool>& stop);
   // the operator steady clock [ns] at which tick 0 was due (the origin of every _s time of the log)
