@@ -8,6 +8,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <system_error>
 #include <vector>
 
 #include "commands.hpp"
@@ -170,7 +171,14 @@ void register_operator(CLI::App& app) {
       sc.tail_s = a->tail_s;
       schedule = runtime::build_schedule(motions, sc);
     }
-    runtime::OperatorNode node(config, std::move(schedule));
+    // a socket that cannot be bound (address not on this machine, port in use) is bad input, like a malformed one
+    std::unique_ptr<runtime::OperatorNode> node_ptr;
+    try {
+      node_ptr = std::make_unique<runtime::OperatorNode>(config, std::move(schedule));
+    } catch (const std::system_error& e) {
+      throw core::InputError(config.live ? "--listen / --mvn-listen" : "--listen", e.what());
+    }
+    runtime::OperatorNode& node = *node_ptr;
     const runtime::Schedule& s = node.schedule();
     if (config.live) {
       std::fprintf(stderr, "operator: live MVN input on %s, %d signals, to relay %s from %s%s\n",
