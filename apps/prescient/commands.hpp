@@ -22,6 +22,7 @@ void register_clock_sync(CLI::App& app);
 void register_sim(CLI::App& app);
 void register_robot(CLI::App& app);
 void register_operator(CLI::App& app);
+void register_demo(CLI::App& app);
 // `eval lstm`, on the `eval` subcommand (cmd_eval_lstm.cpp; says so when the build has no LSTM)
 void register_eval_lstm(CLI::App& eval);
 // further subcommands register here

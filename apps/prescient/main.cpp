@@ -32,6 +32,7 @@ int main(int argc, char** argv) {
   prescient::cli::register_sim(app);
   prescient::cli::register_robot(app);
   prescient::cli::register_operator(app);
+  prescient::cli::register_demo(app);
 
   try {
     app.parse(argc, argv);
