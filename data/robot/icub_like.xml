@@ -41,7 +41,11 @@
 -->
 <mujoco model="icub_like">
   <compiler angle="degree" autolimits="true" inertiafromgeom="true" settotalmass="22"/>
-  <option timestep="0.001" integrator="Euler" cone="pyramidal" solver="Newton" iterations="50" tolerance="1e-10"/>
+  <!-- cone="elliptic": the friction cone of an isotropic rubber sole, |f_t| <= mu f_n in every direction. MuJoCo's
+       default pyramid caps |f_x| + |f_y| <= mu f_n, 1/sqrt(2) of the friction on the diagonals: a nearly unloaded
+       foot, pushed sideways and forward at once by the other leg, crept on its toe corner (2.7 mm in
+       box_place_container/2). -->
+  <option timestep="0.001" integrator="Euler" cone="elliptic" solver="Newton" iterations="50" tolerance="1e-10"/>
   <statistic center="0 0 0.55" extent="1.2"/>
 
   <visual>
@@ -69,8 +73,15 @@
     <default class="visual">
       <geom contype="0" conaffinity="0" group="1" mass="0"/>
     </default>
+    <!-- the soles: friction 1 (the default above; iCub's rubber soles on a floor, about 1.0). solref 0.004 s
+         (time constant, critically damped) instead of MuJoCo's default 0.02 s: at 0.02 s the contact behaves as a
+         soft mat, the feet roll by up to 10 mrad in it under the shifting load, a lightly loaded foot ends on one
+         corner and creeps. 0.004 s is 4 physics steps (MuJoCo asks for at least 2 for stability). The largest slide
+         of the 48 shipped motions (`prescient sim --all ...`): 2.7 mm before, 1.0 mm with this and the elliptic
+         cone, 0.47 mm with also the controller's knee bound (wbc::ControllerConfig::knee_min_flexion_rad).
+         priority="1": the sole's solref is used as is against the floor, not averaged with the floor's default. -->
     <default class="foot_contact">
-      <geom type="box" size="0.08 0.036 0.0005" mass="0" material="sole"/>
+      <geom type="box" size="0.08 0.036 0.0005" mass="0" material="sole" solref="0.004 1" priority="1"/>
     </default>
     <!-- gains: stiff enough to hold a 22 kg robot (about 0.01 rad sag under its own weight), damped for a 1 ms step -->
     <default class="torso">
