@@ -165,6 +165,7 @@ WholeBodyController::WholeBodyController(const mjModel& model, ControllerConfig 
     s.dof_adr[i] = model.jnt_dofadr[joint];
     s.q_min_rad(i) = model.jnt_range[2 * joint] + config_.joint_limit_margin_rad;
     s.q_max_rad(i) = model.jnt_range[2 * joint + 1] - config_.joint_limit_margin_rad;
+    if (name.find("knee") != std::string::npos) s.q_max_rad(i) = std::min(s.q_max_rad(i), -config_.knee_min_flexion_rad);
   }
   auto indices = [](const auto& names, auto& out) {
     for (std::size_t k = 0; k < names.size(); ++k) out[k] = sim::joint_index(names[k]);

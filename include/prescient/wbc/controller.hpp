@@ -12,7 +12,8 @@
 //            poses kept at their reset poses). The CoM y is an equality because we need it for balance: as a cost
 //            term the hands (w = 1) reaching sideways pulled the CoM 9 cm out, to the polygon's edge, where the
 //            position-controlled robot tipped over its foot's edge (box_place_container/1)
-//   bounds   joint velocities within ±config.velocity_limit_rad_s and the joint limits over the next tick
+//   bounds   joint velocities within ±config.velocity_limit_rad_s and the joint limits over the next tick (the
+//            knees' kept config.knee_min_flexion_rad away from straight, the legs' singularity)
 //   rows     the ZMP inside the support polygon (the rectangle spanned by the two foot contact boxes), in its
 //            quasi-static form: the CoM ground projection after the tick, c + dt J_c q̇. (The linear inverted
 //            pendulum's p = c - (z_c/g) c̈ with c̈ from one 10 ms tick makes every CoM speed change of 1 cm/s a
@@ -60,6 +61,15 @@ struct ControllerConfig {
   double max_waist_speed_m_s = 0.3;
   double support_margin_m = 0.02;   // the support polygon shrunk by this much on every side
   double joint_limit_margin_rad = 0.005;
+  // the knees stay bent at least this much (knee flexion is negative: the knees' upper bound becomes -this). A
+  // stretched knee is the legs' singularity: there the pelvis height barely depends on the knee, so the IK drives
+  // the knees at several rad/s for centimetres of waist. Reaching up (the hands' w = 1 against the waist's 0.65)
+  // stretched both knees to their +4 deg limit: box_pick_table/2 hopped off the floor for 10 ms as the robot
+  // stood up through the singularity, and with a 0.1 rad bound box_place_container/1 bent its knees from -0.1 to
+  // -0.6 rad in 0.1 s when its waist reference went down and rocked 55 mrad onto its toes. 0.2 rad (11 deg,
+  // home is 20 deg) shortens the leg by 1.7 mm: the pelvis still reaches 0.628 m, above every shipped waist
+  // reference (at most 0.626 m).
+  double knee_min_flexion_rad = 0.2;
   // joint speed limits [rad/s]: the legs from the iCub model (hip pitch 5.10, others 7.64); torso, neck and arms
   // have placeholder values there (50000), so ours: 3 rad/s
   sim::JointVector velocity_limit_rad_s = default_velocity_limits();
