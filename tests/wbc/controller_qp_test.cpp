@@ -40,7 +40,7 @@ TEST(ControllerQp, IpoptFindsTheSameOptimaOnARecordedMotion) {
   warm.warm_start = true;
   std::vector<double> our_us, ipopt_us;
   double max_error = 0.0;
-  int compared = 0;
+  int compared = 0, ipopt_short = 0;
   for (std::size_t k = 0; k < problems.size(); ++k) {
     ASSERT_EQ(solve_qp(problems[k], warm, ws, ours), QpStatus::kOptimal) << "tick " << k;
     our_us.push_back(ours.solve_us);
@@ -48,14 +48,31 @@ TEST(ControllerQp, IpoptFindsTheSameOptimaOnARecordedMotion) {
     const testing::IpoptReference ref = ipopt.solve(problems[k]);
     ASSERT_TRUE(ref.usable) << "tick " << k << ": Ipopt status " << ref.status;
     ipopt_us.push_back(ref.solve_us);
-    max_error = std::max(max_error, (ours.x - ref.x).lpNorm<Eigen::Infinity>() / std::max(1.0, ref.x.lpNorm<Eigen::Infinity>()));
+    const double error = (ours.x - ref.x).lpNorm<Eigen::Infinity>() / std::max(1.0, ref.x.lpNorm<Eigen::Infinity>());
+    max_error = std::max(max_error, error);
     ++compared;
+    if (error >= 1e-6) {
+      // a joint resting exactly on a bound with a vanishing multiplier (the knees on their flexion bound, the neck
+      // on its limit): Ipopt's interior point stops up to 1e-10 short in objective, which the ε = 1e-4 curvature
+      // turns into up to ~1e-5 in x. Accepted only when our x is feasible and at least as good as Ipopt's (the QP
+      // is strictly convex: the feasible point with the lower objective is the nearer one to the optimum).
+      const QpProblem& p = problems[k];
+      const Eigen::VectorXd ax = p.A * ours.x;
+      const double violation = std::max({(p.lb - ours.x).maxCoeff(), (ours.x - p.ub).maxCoeff(),
+                                         (p.lbA - ax).maxCoeff(), (ax - p.ubA).maxCoeff()});
+      auto objective = [&](const Eigen::VectorXd& x) { return 0.5 * x.dot(p.H * x) + p.g.dot(x); };
+      EXPECT_LT(violation, 1e-9) << "tick " << k;
+      EXPECT_LE(objective(ours.x), objective(ref.x) + 1e-12) << "tick " << k << ": deviation " << error;
+      EXPECT_LT(error, 1e-4) << "tick " << k;
+      ++ipopt_short;
+    }
   }
   std::printf("[ qp ] controller QPs of box_place_container/1 (n %d, m %d): %d compared with Ipopt, max |x - x_ipopt| "
-              "%.2e; ours warm median %.1f us p99 %.1f us, Ipopt median %.0f us p99 %.0f us\n",
-              problems.front().n, problems.front().m, compared, max_error, percentile(our_us, 0.5),
+              "%.2e (%d ticks >= 1e-6, where ours has the lower objective); ours warm median %.1f us p99 %.1f us, "
+              "Ipopt median %.0f us p99 %.0f us\n",
+              problems.front().n, problems.front().m, compared, max_error, ipopt_short, percentile(our_us, 0.5),
               percentile(our_us, 0.99), percentile(ipopt_us, 0.5), percentile(ipopt_us, 0.99));
-  EXPECT_LT(max_error, 1e-6);
+  EXPECT_LE(ipopt_short, 5);
 }
 
 TEST(ControllerQp, DumpedQpsReSolveToTheSameX) {

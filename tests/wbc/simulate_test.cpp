@@ -3,10 +3,12 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <limits>
 #include <string>
+#include <vector>
 
 #include "prescient/core/dataset.hpp"
 #include "prescient/core/error.hpp"
@@ -85,8 +87,7 @@ TEST(Simulate, GeneratedBoxPlaceMotionStandsAndTracksTheHands) {
   EXPECT_NO_THROW(r.actual.validate());
 }
 
-// p2 is the second shortest recording; the shortest, p7, stands too but its right foot slides 1.2 mm (the README
-// lists every motion: 7 of the 48 shipped ones slide more than 1 mm, none falls)
+// p2 is the second shortest recording (every shipped motion is played by ShippedMotion.EveryOneStandsWithoutSliding)
 TEST(Simulate, PutasideBoxRecordingStandsAndTracksTheHands) {
   const core::Trajectory reference = maybe_sliced(putaside_motion("2"));
   sim::Plant plant;
@@ -98,6 +99,53 @@ TEST(Simulate, PutasideBoxRecordingStandsAndTracksTheHands) {
   EXPECT_LT(r.left_hand_rms_m, 0.035);
   // retarget's columns (com, waist, hands, 11 postures), then the 21 joints it lacks, then the diagnostics
   EXPECT_EQ(r.actual.n_signals(), reference.n_signals() + (sim::kJointCount - 11) + 3);
+}
+
+// issue 5's done-when: every generated and real motion of the shipped datasets, retargeted, runs without the robot
+// falling (the CoM projection inside the support polygon at every physics step) and without a sole frame sliding
+// more than 1 mm. The 41 generated Multiple Tasks test motions and the 7 PutasideBox recordings, as
+// `prescient sim --all data/generated/multiple_tasks/test/robot data/putaside_box` plays them (about 17 s of CPU in
+// a Release build). Sanitizer builds play a 2 s slice of every 8th motion.
+TEST(ShippedMotion, EveryOneStandsWithoutSliding) {
+  struct Named {
+    std::string name;
+    core::Trajectory trajectory;
+  };
+  std::vector<Named> motions;
+  core::LoadOptions options;
+  options.format = core::DatasetFormat::kPaper;
+  const std::filesystem::path generated = kData / "generated/multiple_tasks/test/robot";
+  std::vector<std::filesystem::path> tasks;
+  for (const auto& entry : std::filesystem::directory_iterator(generated)) {
+    if (entry.is_directory()) tasks.push_back(entry.path());
+  }
+  std::sort(tasks.begin(), tasks.end());
+  for (const auto& task : tasks) {
+    for (core::Motion& m : core::load_task_folder(task, options)) motions.push_back({m.task + "/" + m.id, std::move(m.trajectory)});
+  }
+  for (int id = 1; id <= 7; ++id) motions.push_back({"putaside_box/" + std::to_string(id), putaside_motion(std::to_string(id))});
+  ASSERT_EQ(motions.size(), 48u);
+
+  sim::Plant plant;
+  WholeBodyController controller(plant.model(), untimed());
+  double worst_slide = 0.0;
+  std::string worst;
+  const std::size_t stride = kSanitized ? 8 : 1;
+  for (std::size_t k = 0; k < motions.size(); k += stride) {
+    const SimulationReport r = simulate(maybe_sliced(motions[k].trajectory), plant, controller);
+    const std::string& what = motions[k].name;
+    EXPECT_FALSE(r.fell) << what;
+    EXPECT_GT(r.min_com_margin_m, 0.0) << what;
+    EXPECT_LT(r.max_foot_slide_m, 1e-3) << what << ": a sole frame slid " << 1e3 * r.max_foot_slide_m << " mm";
+    EXPECT_EQ(r.counters.qp_failures, 0) << what;
+    EXPECT_EQ(r.plant_unstable_steps, 0) << what;
+    if (r.max_foot_slide_m > worst_slide) {
+      worst_slide = r.max_foot_slide_m;
+      worst = what;
+    }
+  }
+  std::printf("%zu shipped motions: largest foot slide %.3f mm (%s)\n", (motions.size() + stride - 1) / stride,
+              1e3 * worst_slide, worst.c_str());
 }
 
 TEST(Simulate, MissingColumnIsAnInputErrorNamingIt) {
