@@ -15,7 +15,8 @@
   Not taken from it: the shapes (primitive capsules, boxes and spheres of my choosing instead of the 37
   meshes), the split of a segment's mass between the bodies of that segment (the facts file only gives sums:
   each body gets the share of the URDF links it stands for, split evenly where a link's own mass is unknown),
-  the position gains, damping and armature, the cameras, the home pose.
+  the position gains, damping and armature, the contact parameters (see the foot_contact class), the cameras,
+  the home pose.
 
   Frame convention: the world and every body use x FORWARD, y LEFT, z UP (MuJoCo/ROS). The facts file uses
   the URDF root_link frame (x backward, y right, z up): that is a half turn about z, so a vector or an axis
@@ -34,8 +35,9 @@
 
   Contacts: robot geoms have contype 2, conaffinity 1, so they touch the floor and any object with the default
   contype/conaffinity 1, but not each other (no self-collision). The feet touch the floor with thin boxes of
-  the facts file's size. Position actuators hold every joint (iCub is position-controlled); their targets
-  are not limited here: prescient::sim::Plant clamps them to the joint limits.
+  the facts file's size, a stiff contact and an elliptic friction cone (the foot_contact class says why).
+  Position actuators hold every joint (iCub is position-controlled); their targets are not limited here:
+  prescient::sim::Plant clamps them to the joint limits.
 
   Angles: joint ranges are in degrees (MJCF default); keyframe values are in radians.
 -->
