@@ -170,7 +170,9 @@ struct RobotNode::Impl {
   std::vector<std::string> names;
   int n = 0;
   net::UdpSocket socket;
-  std::optional<net::HmacKey> key;
+  // one HmacKey per thread that uses one (OpenSSL's MAC context is not thread-safe): the net thread's (commands,
+  // link reports, clock sync) and the control thread's (state packets)
+  std::optional<net::HmacKey> key, state_key;
   net::SteadyClock clock;
   sim::Plant plant;
 
@@ -208,6 +210,7 @@ struct RobotNode::Impl {
         n(library.n_signals()),
         socket(config.listen),
         key(load_key(config.key_file)),
+        state_key(load_key(config.key_file)),
         plant(config.model_path.empty() ? sim::default_model_path() : config.model_path),
         sync_client(clock, key ? &*key : nullptr) {
     if (3 * n + kMetaCount > net::kMaxStateValues) throw std::invalid_argument("robot: too many signals for a state packet");
@@ -630,7 +633,7 @@ RobotReport RobotNode::run(const std::atomic<bool>& stop_requested, const std::f
     meta[kMetaTickLate] = static_cast<double>(start_ns - scheduled) * 1e-9;
     meta[kMetaDeadlineMisses] = static_cast<double>(report.deadline_misses);
     meta[kMetaTicks] = static_cast<double>(tick);
-    const std::size_t len = net::encode_state(state, s.key_ptr(), packet);
+    const std::size_t len = net::encode_state(state, s.state_key ? &*s.state_key : nullptr, packet);
     if (len > 0) {
       s.send(std::span(packet.data(), len));
       ++report.states_sent;
