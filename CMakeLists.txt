@@ -85,6 +85,12 @@ prescient_module(generate DEPS prescient_retarget prescient_core)
 find_path(PRESCIENT_EGL_INCLUDE_DIR EGL/egl.h REQUIRED)
 find_path(PRESCIENT_OSMESA_INCLUDE_DIR GL/osmesa.h REQUIRED)
 prescient_module(sim DEPS prescient_core mujoco::mujoco Eigen3::Eigen ${CMAKE_DL_LIBS})
+# video: VP8 over RTP and WebM files through GStreamer 1.22 core (appsrc/appsink driven by their action signals, no
+# gstreamer-app library). GStreamer's headers are SYSTEM includes (they do not pass -Wconversion/-Wpedantic) and
+# reach only src/video: the public headers hold no GStreamer type.
+pkg_check_modules(GST REQUIRED IMPORTED_TARGET gstreamer-1.0)
+prescient_module(video DEPS prescient_core PkgConfig::GST Threads::Threads)
+target_include_directories(prescient_video SYSTEM PRIVATE ${GST_INCLUDE_DIRS})
 # wbc: the QP solver and the whole-body controller, whose kinematics are MuJoCo's (the plant's model)
 prescient_module(wbc DEPS prescient_core prescient_sim)
 # runtime: the operator and robot processes and the demo, the only place that wires the modules together
@@ -117,7 +123,8 @@ endif()
 
 # the umbrella library
 add_library(prescient INTERFACE)
-target_link_libraries(prescient INTERFACE prescient_core prescient_promp prescient_compensate prescient_eval prescient_wbc prescient_net prescient_mocap prescient_retarget prescient_generate prescient_runtime)
+target_link_libraries(prescient INTERFACE prescient_core prescient_promp prescient_compensate prescient_eval prescient_wbc prescient_net prescient_mocap prescient_retarget prescient_generate prescient_runtime
+                      prescient_video)
 
 # the CLI: one executable, one file per subcommand
 file(GLOB cli_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/apps/prescient/*.cpp")
@@ -155,6 +162,7 @@ if(PRESCIENT_BUILD_TESTS)
   prescient_tests(generate prescient_generate prescient_promp prescient_eval)
   prescient_tests(wbc prescient_wbc prescient_retarget PkgConfig::IPOPT)
   prescient_tests(sim prescient_sim)
+  prescient_tests(video prescient_video)
   prescient_tests(net prescient_net Threads::Threads)
   prescient_tests(mocap prescient_mocap)
   prescient_tests(runtime prescient_runtime)
