@@ -154,8 +154,7 @@ RtpVp8Decoder::RtpVp8Decoder(const DecoderConfig& config) : impl_(std::make_uniq
       std::to_string(config.payload_type) +
       "\" ! rtpjitterbuffer name=jitter latency=" + std::to_string(config.latency_ms) +
       " ! rtpvp8depay ! vp8dec max-errors=-1 ! videoconvert ! video/x-raw,format=RGB"
-      " ! appsink name=sink emit-signals=true max-buffers=0 drop=false " +
-      (config.sync_playout ? std::string("sync=true") : std::string("sync=false async=false"));
+      " ! appsink name=sink emit-signals=true max-buffers=0 drop=false sync=false async=false";
   m.pipeline = detail::launch(description, "video decoder");
   m.src = detail::element(m.pipeline, "src", "video decoder");
   m.sink = detail::element(m.pipeline, "sink", "video decoder");

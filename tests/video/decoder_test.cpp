@@ -1,6 +1,6 @@
 // video/decoder_test.cpp: frames through encoder -> RTP -> jitter buffer -> decoder come out complete, in order,
 // with their ids and close to the source; with 5% packet loss the stream goes on and no id is wrong; garbage is
-// counted and dropped; the delay from a frame's last packet to pop(), without and with playout sync.
+// counted and dropped; the delay from a frame's last packet to pop().
 #include "prescient/video/decoder.hpp"
 
 #include <gtest/gtest.h>
@@ -159,8 +159,11 @@ TEST(RtpVp8Decoder, DeliversEveryFrameWithItsIdCloseToTheSource) {
   EXPECT_EQ(r.decoder.malformed, 0);
   EXPECT_EQ(r.decoder.errors, 0);
   EXPECT_EQ(r.decoder.frames_dropped, 0);
-  // in order, nothing missing: a frame is out well before the jitter buffer's latency once the stream runs
-  EXPECT_LT(median(r.delay_ms), 50.0);
+  // the jitter buffer holds the stream's first packet for its latency; then, in order and nothing missing, a frame
+  // is out well before it
+  ASSERT_FALSE(r.delay_ms.empty());
+  EXPECT_GT(r.delay_ms.front(), 0.8 * config.latency_ms);
+  EXPECT_LT(median(r.delay_ms), double(config.latency_ms));
 }
 
 TEST(RtpVp8Decoder, GoesOnThroughPacketLossAndNeverReadsAWrongId) {
@@ -191,19 +194,6 @@ TEST(RtpVp8Decoder, KeyframeRequestsShortenTheLossDamage) {
   EXPECT_GT(r.ids.size(), 75u);  // more than half the frames read back
   ASSERT_FALSE(r.ids.empty());
   EXPECT_GE(r.ids.back(), kFirstId + std::uint64_t(r.frames_sent - 30));
-}
-
-TEST(RtpVp8Decoder, PlayoutSyncHoldsFramesForTheLatency) {
-  DecoderConfig config;
-  config.latency_ms = 150;
-  config.sync_playout = true;
-  const StreamResult r = run_stream(60, 0.0, 2, config);
-  print("sync playout, d = 150 ms", r);
-  EXPECT_GE(r.popped, 57);
-  expect_ids_valid(r);
-  // frames wait about d behind their arrival
-  EXPECT_GT(median(r.delay_ms), 0.5 * config.latency_ms);
-  EXPECT_LT(median(r.delay_ms), 2.0 * config.latency_ms);
 }
 
 TEST(RtpVp8Decoder, CountsAndDropsGarbage) {

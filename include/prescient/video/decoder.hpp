@@ -15,14 +15,13 @@ namespace prescient::video {
 struct DecoderConfig {
   int width_px = 640;               // the expected frame size (preallocation; decoded frames keep the stream's size)
   int height_px = 240;
-  int latency_ms = 100;             // d: the rtpjitterbuffer's latency (how long it waits for a late or lost packet)
+  // d: the rtpjitterbuffer's latency: it holds the stream's first packet this long, then passes packets in order
+  // as they come and waits at most this long for a missing one. A frame is handed to pop() as soon as it is
+  // decoded: a fixed playout delay is the caller's (by the frame id or the robot stamp the state packets carry).
+  int latency_ms = 100;
   std::uint32_t ssrc = 0x5052534Eu;  // accept only this RTP SSRC (0: any)
   int payload_type = 96;            // accept only this RTP payload type
   int max_ready_frames = 8;         // decoded frames kept for pop(); the oldest is dropped (counted) beyond
-  // false: a frame is handed to pop() as soon as it is decoded (the jitter buffer then only reorders and waits up
-  // to latency_ms for a missing packet). true: the appsink plays frames at their time + the pipeline latency
-  // (about arrival of the first packets + latency_ms: a fixed playout delay d)
-  bool sync_playout = false;
   // take_keyframe_request() says true at most this often [ms]
   int keyframe_request_interval_ms = 200;
 };
