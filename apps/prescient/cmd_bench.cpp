@@ -10,6 +10,7 @@
 #include "prescient/eval/bench.hpp"
 #include "prescient/eval/bench_compensate.hpp"
 #include "prescient/net/bench.hpp"
+#include "prescient/video/bench.hpp"
 #include "prescient/wbc/bench_controller.hpp"
 
 namespace prescient::cli {
@@ -25,8 +26,9 @@ void register_bench(CLI::App& app) {
       "bench", "measure the per-tick paths: median and 99th percentile of each, in microseconds");
   cmd->add_option("--json", a->json, "also write the records (name, median_us, p99_us, n) to this file");
   cmd->add_flag("--quick", a->quick, "few repetitions (a smoke run)");
-  cmd->add_option("--only", a->only, "run one group: promp, compensate, net (link) or wbc (controller and simulation)")
-      ->check(CLI::IsMember({"promp", "compensate", "wbc"}));
+  cmd->add_option("--only", a->only,
+                  "run one group: promp, compensate, net (link), wbc (controller and simulation) or video (VP8/RTP)")
+      ->check(CLI::IsMember({"promp", "compensate", "net", "wbc", "video"}));
   cmd->callback([a] {
     const char* quick = a->quick ? " (quick)" : "";
     std::vector<core::BenchRecord> records;
@@ -39,6 +41,7 @@ void register_bench(CLI::App& app) {
     group("compensate", "compensator", eval::run_compensator_benchmarks);
     group("net", "link", net::run_link_benchmarks);
     group("wbc", "whole-body controller and simulation", wbc::run_controller_benchmarks);
+    group("video", "video stream (VP8 over RTP)", video::run_video_benchmarks);
     std::printf("%-32s %12s %12s %8s  %s\n", "benchmark", "median [us]", "p99 [us]", "n", "what");
     nlohmann::json out = nlohmann::json::array();
     for (const core::BenchRecord& r : records) {
