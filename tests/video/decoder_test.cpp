@@ -72,12 +72,15 @@ StreamResult run_stream(int n, double loss, std::uint64_t seed, const DecoderCon
         continue;
       }
       r.ids.push_back(*id);
-      if (*id >= kFirstId && *id < kFirstId + sources.size() && frame.rgb.size() == sources[*id - kFirstId].size()) {
+      if (*id >= kFirstId && *id < kFirstId + std::uint64_t(n) &&
+          frame.rgb.size() == sources[*id - kFirstId].size()) {
         r.psnr_db.push_back(psnr_db(sources[*id - kFirstId], frame.rgb));
         if (last_packet_at.count(*id)) r.delay_ms.push_back(ms_between(last_packet_at[*id], now));
       }
     }
   };
+  // the sources first, so that the timed loop only pushes and pops (a slow build, e.g. the sanitizers', keeps up)
+  for (int i = 0; i < n; ++i) sources.push_back(testing::pattern(640, 240, i, kFirstId + std::uint64_t(i)));
   const Clock::time_point start = Clock::now();
   for (int i = 0; i < n; ++i) {
     const Clock::time_point due = start + std::chrono::microseconds(33'333 * i);
@@ -86,8 +89,7 @@ StreamResult run_stream(int n, double loss, std::uint64_t seed, const DecoderCon
       std::this_thread::sleep_for(std::chrono::microseconds(500));
     }
     const std::uint64_t id = kFirstId + std::uint64_t(i);
-    sources.push_back(testing::pattern(640, 240, i, id));
-    EXPECT_TRUE(encoder.push(sources.back(), std::int64_t(i) * 33'333'333));
+    EXPECT_TRUE(encoder.push(sources[std::size_t(i)], std::int64_t(i) * 33'333'333));
     EXPECT_TRUE(encoder.wait_encoded(std::chrono::seconds(5)));
     ++r.frames_sent;
     encoder.drain([&](std::span<const std::uint8_t> packet) {
@@ -100,6 +102,7 @@ StreamResult run_stream(int n, double loss, std::uint64_t seed, const DecoderCon
       if (testing::parse(packet)->marker) last_packet_at[id] = Clock::now();
     });
     if (keyframe_feedback && decoder.take_keyframe_request()) encoder.request_keyframe();
+    pop_all();  // also when behind the 30 fps schedule
   }
   // the tail: the jitter buffer's latency plus decoding
   const Clock::time_point end = Clock::now() + std::chrono::milliseconds(decoder_config.latency_ms + 1500);
