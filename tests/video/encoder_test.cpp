@@ -77,10 +77,13 @@ TEST(RtpVp8Encoder, FirstFrameAndRequestedFramesAreKeyframes) {
   config.keyframe_interval = 1000;
   RtpVp8Encoder encoder(config);
   std::vector<bool> keyframe;  // per frame
+  std::vector<int> packets;    // per frame
   auto push_one = [&](int i) {
     ASSERT_TRUE(encoder.push(pattern(640, 240, i, std::uint64_t(i)), i * kFrameNs));
     ASSERT_TRUE(encoder.wait_encoded(std::chrono::seconds(5)));
-    for (const auto& packet : drain_all(encoder)) {
+    const auto drained = drain_all(encoder);
+    packets.push_back(int(drained.size()));
+    for (const auto& packet : drained) {
       const std::optional<RtpVp8Packet> p = parse(packet);
       ASSERT_TRUE(p);
       if (p->start_of_frame) keyframe.push_back(p->keyframe);
@@ -93,6 +96,9 @@ TEST(RtpVp8Encoder, FirstFrameAndRequestedFramesAreKeyframes) {
   EXPECT_TRUE(keyframe[0]);
   for (int i = 1; i < 5; ++i) EXPECT_FALSE(keyframe[std::size_t(i)]) << i;
   EXPECT_TRUE(keyframe[5] || keyframe[6]);  // the request lands on the next frame or the one after
+  std::printf("packets per frame (K: keyframe):");
+  for (std::size_t i = 0; i < packets.size(); ++i) std::printf(" %d%s", packets[i], keyframe[i] ? "K" : "");
+  std::printf("\n");
 }
 
 TEST(RtpVp8Encoder, RefusesWrongSizesAndBadConfigs) {
