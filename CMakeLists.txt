@@ -85,17 +85,17 @@ prescient_module(generate DEPS prescient_retarget prescient_core)
 find_path(PRESCIENT_EGL_INCLUDE_DIR EGL/egl.h REQUIRED)
 find_path(PRESCIENT_OSMESA_INCLUDE_DIR GL/osmesa.h REQUIRED)
 prescient_module(sim DEPS prescient_core mujoco::mujoco Eigen3::Eigen ${CMAKE_DL_LIBS})
+# wbc: the QP solver and the whole-body controller, whose kinematics are MuJoCo's (the plant's model)
+prescient_module(wbc DEPS prescient_core prescient_sim)
 # video: VP8 over RTP and WebM files through GStreamer 1.22 core (appsrc/appsink driven by their action signals, no
 # gstreamer-app library). GStreamer's headers are SYSTEM includes (they do not pass -Wconversion/-Wpedantic) and
 # reach only src/video: the public headers hold no GStreamer type.
 pkg_check_modules(GST REQUIRED IMPORTED_TARGET gstreamer-1.0)
 prescient_module(video DEPS prescient_core PkgConfig::GST Threads::Threads)
 target_include_directories(prescient_video SYSTEM PRIVATE ${GST_INCLUDE_DIRS})
-# wbc: the QP solver and the whole-body controller, whose kinematics are MuJoCo's (the plant's model)
-prescient_module(wbc DEPS prescient_core prescient_sim)
 # runtime: the operator and robot processes and the demo, the only place that wires the modules together
 prescient_module(runtime DEPS prescient_net prescient_compensate prescient_wbc prescient_retarget prescient_mocap
-                 prescient_eval Threads::Threads)
+                 prescient_eval prescient_video Threads::Threads)
 
 # lstm: optional, only with libtorch. Its public headers hold no torch type; torch's headers are SYSTEM includes
 # (they do not pass -Wshadow/-Wconversion/-Wpedantic) and reach only src/lstm.
