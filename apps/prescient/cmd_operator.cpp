@@ -3,8 +3,10 @@
 #include <signal.h>
 
 #include <atomic>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <memory>
 #include <optional>
 #include <string>
@@ -18,6 +20,7 @@
 #include "prescient/net/udp_socket.hpp"
 #include "prescient/retarget/retarget.hpp"
 #include "prescient/runtime/operator_node.hpp"
+#include "prescient/runtime/operator_view.hpp"
 
 namespace prescient::cli {
 namespace {
@@ -42,7 +45,7 @@ void register_operator(CLI::App& app) {
     std::vector<std::string> inputs, motions;
     std::string relay = "127.0.0.1:" + std::to_string(runtime::kRelayOperatorPort);
     std::string listen = "127.0.0.1:" + std::to_string(runtime::kOperatorPort);
-    std::string key_file, key_hex, mvn_listen, out = "out/operator";
+    std::string key_file, key_hex, mvn_listen, out = "out/operator", video_out;
     bool retarget = false, quiet = false;
     int max_motions = 0;
     double rate_hz = 0.0, reposition_s = 1.5, rest_before_s = 1.5, rest_after_s = 1.5, lead_s = 3.0, tail_s = 3.0;
@@ -125,6 +128,9 @@ void register_operator(CLI::App& app) {
       ->check(CLI::Range(0.1, 100.0))
       ->capture_default_str();
   cmd->add_option("-o,--out", a->out, "output folder (operator_log.csv, operator_summary.json)")->capture_default_str();
+  cmd->add_option("--video-out", a->video_out, "record the operator's view (its pose next to the robot's cameras as "
+                 "they arrive, RTP/VP8 behind a jitter buffer of --jitter-buffer-s) to this WebM file; the frames "
+                 "shown go to OUT/operator_frames.csv");
   cmd->add_flag("--quiet", a->quiet, "no progress lines");
   (void)live;
   cmd->callback([a] {
@@ -173,8 +179,21 @@ void register_operator(CLI::App& app) {
     }
     // a socket that cannot be bound (address not on this machine, port in use) is bad input, like a malformed one
     std::unique_ptr<runtime::OperatorNode> node_ptr;
+    std::unique_ptr<runtime::OperatorView> view;
+    if (!a->video_out.empty()) {
+      std::filesystem::create_directories(a->out);
+      runtime::OperatorViewConfig vc;
+      vc.video_path = a->video_out;
+      vc.frames_csv = (std::filesystem::path(a->out) / "operator_frames.csv").string();
+      vc.latency_ms = static_cast<int>(std::lround(a->jitter_buffer_s * 1000.0));
+      const std::vector<std::string> names = config.live ? retarget::reference_signal_names() : schedule.names;
+      // the node exists before any frame arrives (frames come through its receive thread)
+      view = std::make_unique<runtime::OperatorView>(vc, names, [&node_ptr](std::span<double> out) {
+        return node_ptr ? node_ptr->current_command(out) : 0;
+      });
+    }
     try {
-      node_ptr = std::make_unique<runtime::OperatorNode>(config, std::move(schedule));
+      node_ptr = std::make_unique<runtime::OperatorNode>(config, std::move(schedule), view.get());
     } catch (const std::system_error& e) {
       throw core::InputError(config.live ? "--listen / --mvn-listen" : "--listen", e.what());
     }
@@ -196,6 +215,10 @@ void register_operator(CLI::App& app) {
     sigaction(SIGTERM, &action, nullptr);
     node.run(g_operator_stop);
     node.write_outputs(a->out);
+    if (view) {
+      view->finish();
+      std::ofstream(std::filesystem::path(a->out) / "operator_view.json") << view->summary().dump(2) << '\n';
+    }
     const nlohmann::json j = node.summary();
     std::printf("commands_sent=%llu\nmissed_periods=%llu\nstates_decoded=%llu\nstates_played=%llu\n"
                 "states_rejected=%llu\nlate=%llu\nrtp_datagrams=%llu\nlog_rows=%d\n",

@@ -347,6 +347,7 @@ struct OperatorNode::Impl {
 
   // send thread (read by others only through atomics, or after join)
   CommandSlot current;
+  std::uint64_t keyframe_request_sequence = 0;
   std::atomic<std::uint64_t> commands_sent{0};
   std::atomic<std::uint64_t> missed_periods{0};
   std::atomic<std::int64_t> current_tick{-1};
@@ -695,6 +696,7 @@ struct OperatorNode::Impl {
         break;
       case DatagramKind::kCommand:
       case DatagramKind::kLinkReport:
+      case DatagramKind::kKeyframeRequest:
         ++unexpected;  // an operator never receives these
         break;
       case DatagramKind::kUnknown:
@@ -733,6 +735,11 @@ struct OperatorNode::Impl {
           }
           next_report += report_ns;
           if (next_report <= now) next_report = now + report_ns;
+        }
+        if (video && video->take_keyframe_request()) {
+          std::array<std::uint8_t, kMaxKeyframeRequestBytes> key_bytes{};
+          const std::size_t n = encode_keyframe_request(++keyframe_request_sequence, recv_key ? &*recv_key : nullptr, key_bytes);
+          if (n > 0) send_to_relay(std::span<const std::uint8_t>(key_bytes.data(), n));
         }
         while (jitter.pop_due(now, frame)) on_played(frame, now);
         // wait for a datagram or the next due time, whichever comes first (at most 50 ms: the stop flag)
@@ -796,6 +803,15 @@ const net::Endpoint& OperatorNode::mvn_endpoint() const { return impl_->mvn_endp
 std::int64_t OperatorNode::start_ns() const { return impl_->start_ns; }
 const Schedule& OperatorNode::schedule() const { return impl_->schedule; }
 const OperatorLog& OperatorNode::log() const { return impl_->log; }
+
+int OperatorNode::current_command(std::span<double> out) const {
+  CommandSlot::Snapshot snap;
+  impl_->current.read(snap);
+  if (snap.tick < 0) return 0;
+  const int n = std::min<int>(snap.count, static_cast<int>(out.size()));
+  for (int i = 0; i < n; ++i) out[static_cast<std::size_t>(i)] = snap.values[static_cast<std::size_t>(i)];
+  return n;
+}
 
 void OperatorNode::run(const std::atomic<bool>& stop) {
   Impl& m = *impl_;

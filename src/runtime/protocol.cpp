@@ -15,6 +15,7 @@ DatagramKind classify(std::span<const std::uint8_t> datagram) {
   if (magic == net::kLinkReportMagic) return DatagramKind::kLinkReport;
   if (magic == net::kSyncRequestMagic) return DatagramKind::kSyncRequest;
   if (magic == net::kSyncResponseMagic) return DatagramKind::kSyncResponse;
+  if (magic == kKeyframeRequestMagic) return DatagramKind::kKeyframeRequest;
   return DatagramKind::kUnknown;
 }
 
@@ -25,10 +26,33 @@ const char* to_string(DatagramKind kind) {
     case DatagramKind::kLinkReport: return "link_report";
     case DatagramKind::kSyncRequest: return "sync_request";
     case DatagramKind::kSyncResponse: return "sync_response";
+    case DatagramKind::kKeyframeRequest: return "keyframe_request";
     case DatagramKind::kRtp: return "rtp";
     case DatagramKind::kUnknown: break;
   }
   return "unknown";
+}
+
+std::size_t encode_keyframe_request(std::uint64_t sequence, net::HmacKey* key, std::span<std::uint8_t> out) {
+  const std::size_t total = net::frame_bytes(kKeyframeRequestBytes, 0, key != nullptr);
+  if (total == 0 || out.size() < total) return 0;
+  net::write_header(out, kKeyframeRequestMagic, 0, key != nullptr);
+  net::wire::put_u64(out, 8, sequence);
+  return net::seal(out, kKeyframeRequestBytes, key);
+}
+
+net::PacketStatus decode_keyframe_request(std::span<const std::uint8_t> datagram, net::HmacKey* key,
+                                          net::ReplayWindow* window, std::uint64_t& sequence) {
+  int count = 0;
+  const net::PacketStatus st = net::check_frame(datagram, kKeyframeRequestMagic, kKeyframeRequestBytes, 0, key, count);
+  if (st != net::PacketStatus::kOk) return st;
+  const std::uint64_t seq = net::wire::get_u64(datagram, 8);
+  if (window) {
+    if (!window->is_fresh(seq)) return net::PacketStatus::kReplay;
+    window->accept(seq);
+  }
+  sequence = seq;
+  return net::PacketStatus::kOk;
 }
 
 const char* to_string(SafetyState state) {

@@ -22,6 +22,8 @@
 #include "prescient/net/command_packet.hpp"
 #include "prescient/net/hmac.hpp"
 #include "prescient/sim/plant.hpp"
+#include "prescient/video/encoder.hpp"
+#include "prescient/video/frame.hpp"
 #include "prescient/wbc/controller.hpp"
 #include "prescient/wbc/signal_probe.hpp"
 #include "prescient/wbc/simulate.hpp"
@@ -140,6 +142,9 @@ nlohmann::json RobotReport::to_json() const {
   j["sync_samples"] = sync_samples;
   j["states_sent"] = states_sent;
   j["frames_rendered"] = frames_rendered;
+  j["video"] = {{"frames_encoded", frames_encoded}, {"frames_dropped_by_encoder", frames_dropped_by_encoder},
+                {"rtp_packets", rtp_packets}, {"rtp_bytes", rtp_bytes}, {"keyframe_requests", keyframe_requests},
+                {"error", video_error}};
   j["compensator_packets"] = {{"received", compensator_packets.received},   {"accepted", compensator_packets.accepted},
                               {"duplicates", compensator_packets.duplicates}, {"malformed", compensator_packets.malformed},
                               {"from_future", compensator_packets.from_future}, {"too_old", compensator_packets.too_old},
@@ -183,6 +188,7 @@ struct RobotNode::Impl {
   std::atomic<std::uint64_t> newest_sequence{0};
   std::atomic<std::int64_t> newest_stamp_ns{0}, newest_receive_ns{0};
   std::atomic<double> reported_tau_b{-1.0};
+  std::atomic<bool> keyframe_wanted{false};
   std::mutex sync_mutex;
   net::ClockSyncClient sync_client;
   net::ClockMapping mapping;  // operator -> robot (remote = operator): guarded by sync_mutex
@@ -250,7 +256,7 @@ struct RobotNode::Impl {
 void RobotNode::Impl::net_loop(const std::atomic<bool>& stop) {
   std::vector<std::uint8_t> buf(net::kMaxUdpPayloadBytes);
   std::array<std::uint8_t, net::kMaxSyncBytes> out{};
-  net::ReplayWindow window, report_window;
+  net::ReplayWindow window, report_window, keyframe_window;
   net::Command command;
   net::LinkReport link_report;
   std::int64_t next_sync_ns = 0;
@@ -304,6 +310,16 @@ void RobotNode::Impl::net_loop(const std::atomic<bool>& stop) {
           newest_sequence.store(command.sequence);
           newest_stamp_ns.store(command.operator_stamp_ns);
           newest_receive_ns.store(arrival);
+        }
+        break;
+      }
+      case DatagramKind::kKeyframeRequest: {
+        std::uint64_t seq = 0;
+        if (decode_keyframe_request(d, key_ptr(), &keyframe_window, seq) == net::PacketStatus::kOk) {
+          ++report.keyframe_requests;
+          keyframe_wanted.store(true);
+        } else {
+          ++report.unknown_datagrams;
         }
         break;
       }
@@ -408,12 +424,41 @@ void RobotNode::Impl::render_loop(const std::atomic<bool>& stop) {
   frame.height_px = config.camera_height_px;
   frame.rgb.assign(static_cast<std::size_t>(frame.width_px) * static_cast<std::size_t>(frame.height_px) * 3, 0);
   const auto sender = [this](std::span<const std::uint8_t> d) { send(d); };
+  std::optional<video::RtpVp8Encoder> encoder;
+  if (config.stream_video) {
+    try {
+      video::EncoderConfig ec;
+      ec.width_px = frame.width_px;
+      ec.height_px = frame.height_px;
+      ec.fps = config.frame_rate_hz;
+      ec.bitrate_kbps = config.video_bitrate_kbps;
+      encoder.emplace(ec);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "robot: no video stream (%s)\n", e.what());
+      std::lock_guard report_lock(report_mutex);
+      report.video_error = e.what();
+    }
+  }
+  std::uint64_t rtp_packets = 0, rtp_bytes = 0;
+  const auto rtp_sender = [&](std::span<const std::uint8_t> d) {
+    send(d);
+    ++rtp_packets;
+    rtp_bytes += d.size();
+  };
   while (true) {
     std::uint64_t id = 0;
     std::int64_t stamp = 0;
+    // the packets of frames encoded since (the encoder works on its own threads: a frame's packets come out a few
+    // ms after push, sent from here without waiting for the next frame)
+    if (encoder) {
+      try {
+        encoder->drain(rtp_sender);
+      } catch (const std::exception&) {
+      }
+    }
     {
       std::unique_lock lock(render_mutex);
-      render_cv.wait_for(lock, std::chrono::milliseconds(50), [&] { return snapshot_ready || stop.load(); });
+      render_cv.wait_for(lock, std::chrono::milliseconds(3), [&] { return snapshot_ready || stop.load(); });
       if (stop.load()) return;
       if (!snapshot_ready) continue;
       const double start = static_cast<double>(clock.now_ns()) * 1e-9;
@@ -435,6 +480,25 @@ void RobotNode::Impl::render_loop(const std::atomic<bool>& stop) {
       std::lock_guard report_lock(report_mutex);
       report.render_s.add(end - start);
       ++report.frames_rendered;
+    }
+    video::stamp_frame_id(frame.rgb, frame.width_px, frame.height_px, id);
+    if (encoder) {
+      try {
+        if (keyframe_wanted.exchange(false)) encoder->request_keyframe();
+        encoder->push(frame.rgb, stamp);
+        encoder->drain(rtp_sender);
+        const video::EncoderStats es = encoder->stats();
+        std::lock_guard report_lock(report_mutex);
+        report.frames_encoded = static_cast<std::uint64_t>(es.frames_encoded);
+        report.frames_dropped_by_encoder = static_cast<std::uint64_t>(es.frames_dropped);
+        report.rtp_packets = rtp_packets;
+        report.rtp_bytes = rtp_bytes;
+      } catch (const std::exception& e) {
+        std::fprintf(stderr, "robot: the video encoder failed (%s); no more video\n", e.what());
+        std::lock_guard report_lock(report_mutex);
+        report.video_error = e.what();
+        encoder.reset();
+      }
     }
     if (config.on_frame) {
       const double start = static_cast<double>(clock.now_ns()) * 1e-9;

@@ -104,6 +104,8 @@ class VideoSink {
   virtual ~VideoSink() = default;
   // [in] datagram: one RTP datagram as received; arrival_ns: operator steady clock
   virtual void on_rtp(std::span<const std::uint8_t> datagram, std::int64_t arrival_ns) = 0;
+  // true when the robot should send a keyframe now (the receive thread then sends a PKEY request to it)
+  virtual bool take_keyframe_request() { return false; }
 };
 
 // the live input: an Xsens MVN network stream, retargeted frame by frame
@@ -162,6 +164,9 @@ class OperatorNode {
   const net::Endpoint& mvn_endpoint() const;
   // runs the node; returns when done or when stop is set (then within ~50 ms)
   void run(const std::atomic<bool>& stop);
+  // the command being sent now (what the operator does), any thread: [out] out, returns the values written (0
+  // before the first command)
+  int current_command(std::span<double> out) const;
   // the operator steady clock [ns] at which tick 0 was due (the origin of every _s time of the log)
   std::int64_t start_ns() const;
   const Schedule& schedule() const;

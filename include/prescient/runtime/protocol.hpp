@@ -14,6 +14,9 @@
 #include <cstdint>
 #include <span>
 
+#include "prescient/net/command_packet.hpp"
+#include "prescient/net/hmac.hpp"
+
 namespace prescient::runtime {
 
 // default loopback ports (every process takes them as flags)
@@ -23,9 +26,22 @@ inline constexpr std::uint16_t kRelayRobotPort = 47102;     // the relay's robot
 inline constexpr std::uint16_t kRobotPort = 47103;          // the robot's socket
 
 // what a datagram is, from its first bytes
-enum class DatagramKind : std::uint8_t { kCommand, kState, kLinkReport, kSyncRequest, kSyncResponse, kRtp, kUnknown };
+enum class DatagramKind : std::uint8_t {
+  kCommand, kState, kLinkReport, kSyncRequest, kSyncResponse, kKeyframeRequest, kRtp, kUnknown
+};
 DatagramKind classify(std::span<const std::uint8_t> datagram);
 const char* to_string(DatagramKind kind);
+
+// the operator's video decoder lost a packet (or saw no frame for a while): the robot's encoder should send a
+// keyframe now rather than at its next periodic one. "PKEY", operator -> robot, the framing of net's packets:
+//   8 sequence u64, then the optional HMAC-SHA256 tag (16 bytes before it)
+inline constexpr std::uint32_t kKeyframeRequestMagic = net::wire::magic("PKEY");
+inline constexpr std::size_t kKeyframeRequestBytes = 16;
+inline constexpr std::size_t kMaxKeyframeRequestBytes = kKeyframeRequestBytes + net::kHmacBytes;
+std::size_t encode_keyframe_request(std::uint64_t sequence, net::HmacKey* key, std::span<std::uint8_t> out);
+// every check of net::check_frame, the replay window when given; [out] sequence only on kOk
+net::PacketStatus decode_keyframe_request(std::span<const std::uint8_t> datagram, net::HmacKey* key,
+                                          net::ReplayWindow* window, std::uint64_t& sequence);
 
 // the robot's safety supervisor state, sent with every state packet
 enum class SafetyState : std::uint8_t {

@@ -9,7 +9,7 @@
 //                     the matching sample of its future buffer) -> SafetySupervisor -> WholeBodyController -> plant
 //                     (10 x 1 ms physics) -> state packet; deadline = the tick's work ends before the next tick
 //   render thread   : at frame_rate_hz of simulated time, a snapshot of the plant -> both cameras side by side ->
-//                     the frame sink (the video encoder), off the control thread
+//                     the frame id painted -> VP8/RTP (video module) -> the peer, off the control thread
 // The compensator runs off the control thread because a recognition attempt costs milliseconds (README): the
 // control tick never waits for it, and a late predictor is covered by its own future buffer.
 #pragma once
@@ -52,7 +52,9 @@ struct RobotNodeConfig {
   bool render = true;                 // render the cameras at frame_rate_hz (simulated time)
   double frame_rate_hz = 30.0;
   int camera_width_px = 320, camera_height_px = 240;  // each camera; the frame is both side by side
-  FrameSink on_frame;                 // empty: frames are rendered (for the cost) and dropped
+  bool stream_video = true;           // VP8 over RTP to the peer (video::RtpVp8Encoder), frame ids in the pixels
+  int video_bitrate_kbps = 1000;
+  FrameSink on_frame;                 // also called with every frame (after the id is painted), e.g. for tests
   std::string log_path;               // CSV of every tick (empty: none)
   bool realtime_priority = true;      // try SCHED_FIFO for the control thread (ignored when not permitted)
 };
@@ -72,6 +74,9 @@ struct RobotReport {
   std::uint64_t datagrams = 0, commands_accepted = 0, link_reports = 0, sync_answered = 0, sync_samples = 0;
   std::array<std::uint64_t, net::kPacketStatusCount> command_rejected{};  // by net::PacketStatus
   std::uint64_t unknown_datagrams = 0, wrong_signal_count = 0, states_sent = 0, frames_rendered = 0;
+  std::uint64_t keyframe_requests = 0, frames_encoded = 0, frames_dropped_by_encoder = 0, rtp_packets = 0,
+                rtp_bytes = 0;
+  std::string video_error;                 // why no video is streamed ("" when it is)
   compensate::PacketStats compensator_packets;
   SafetyCounters safety;
   std::array<double, 6> safety_time_s{};   // seconds spent in each SafetyState
