@@ -8,6 +8,7 @@
 
 #include "prescient/net/clock_sync.hpp"
 #include "prescient/net/command_packet.hpp"
+#include "prescient/net/hmac.hpp"
 
 namespace prescient::runtime {
 namespace {
@@ -50,6 +51,28 @@ TEST(Classify, RtpByVersionBitsAndShortOrForeignDatagramsAsUnknown) {
   EXPECT_EQ(classify(std::span<const std::uint8_t>{}), DatagramKind::kUnknown);
   EXPECT_STREQ(to_string(DatagramKind::kRtp), "rtp");
   EXPECT_STREQ(to_string(SafetyState::kReturning), "returning");
+}
+
+TEST(KeyframeRequest, RoundTripsWithTagAndRefusesForgeriesReplaysAndTruncation) {
+  net::HmacKey key(std::string_view("link key")), other(std::string_view("not the key"));
+  std::array<std::uint8_t, kMaxKeyframeRequestBytes> buf{};
+  const std::size_t n = encode_keyframe_request(7, &key, buf);
+  ASSERT_EQ(n, kMaxKeyframeRequestBytes);
+  const std::span<const std::uint8_t> d(buf.data(), n);
+  EXPECT_EQ(classify(d), DatagramKind::kKeyframeRequest);
+  net::ReplayWindow window;
+  std::uint64_t seq = 0;
+  EXPECT_EQ(decode_keyframe_request(d, &other, &window, seq), net::PacketStatus::kBadHmac);
+  EXPECT_EQ(decode_keyframe_request(d, nullptr, &window, seq), net::PacketStatus::kBadHmac);
+  EXPECT_EQ(decode_keyframe_request(d.first(n - 1), &key, &window, seq), net::PacketStatus::kTruncated);
+  ASSERT_EQ(decode_keyframe_request(d, &key, &window, seq), net::PacketStatus::kOk);
+  EXPECT_EQ(seq, 7u);
+  EXPECT_EQ(decode_keyframe_request(d, &key, &window, seq), net::PacketStatus::kReplay);
+  std::array<std::uint8_t, kMaxKeyframeRequestBytes> plain{};
+  EXPECT_EQ(encode_keyframe_request(8, nullptr, plain), kKeyframeRequestBytes);
+  EXPECT_EQ(decode_keyframe_request(std::span<const std::uint8_t>(plain.data(), kKeyframeRequestBytes), nullptr, nullptr, seq),
+            net::PacketStatus::kOk);
+  EXPECT_EQ(seq, 8u);
 }
 
 TEST(StateLayout, BlocksFollowEachOtherAndFitAStatePacket) {
