@@ -210,6 +210,18 @@ if(PRESCIENT_BUILD_TESTS)
            COMMAND sh -c "\"$<TARGET_FILE:prescient_cli>\" operator \"${cli_dir}/absent_motions\" --out \"${cli_dir}/op_absent\" --quiet 2>&1; echo exit=$?; if [ -e \"${cli_dir}/op_absent\" ]; then echo half-written; fi")
   set_tests_properties(cli.operator_refuses_missing_input PROPERTIES PASS_REGULAR_EXPRESSION "absent_motions.*exit=2"
                        FAIL_REGULAR_EXPRESSION "half-written")
+  add_test(NAME cli.robot_help COMMAND prescient_cli robot --help)
+  set_tests_properties(cli.robot_help PROPERTIES PASS_REGULAR_EXPRESSION "--hold-after")
+  add_test(NAME cli.robot_refuses_missing_library
+           COMMAND prescient_cli robot --library "${cli_dir}/absent_library.json" --out "${cli_dir}/robot_absent")
+  set_tests_properties(cli.robot_refuses_missing_library PROPERTIES WILL_FAIL TRUE)
+  add_test(NAME cli.demo_help COMMAND prescient_cli demo --help)
+  set_tests_properties(cli.demo_help PROPERTIES PASS_REGULAR_EXPRESSION "report.html")
+  # the whole system end to end, small: one generated motion, compensated and delayed, three processes each
+  # through the relay, video on; the report must exist and hold both sessions' figures
+  add_test(NAME cli.demo_one_motion
+           COMMAND sh -c "\"$<TARGET_FILE:prescient_cli>\" demo --motions box_pick_mid/1 --no-putaside --no-fault --base-port 47300 --out \"${cli_dir}/demo\" && grep -c 'ratio_after' \"${cli_dir}/demo/report.json\" && test -s \"${cli_dir}/demo/report.html\" && test -s \"${cli_dir}/demo/generated/compensated/operator_view.webm\" && echo demo-ok")
+  set_tests_properties(cli.demo_one_motion PROPERTIES PASS_REGULAR_EXPRESSION "demo-ok" TIMEOUT 300 LABELS e2e)
   add_test(NAME cli.clock_sync_help COMMAND prescient_cli clock-sync --help)
   set_tests_properties(cli.clock_sync_help PROPERTIES PASS_REGULAR_EXPRESSION "--drift-ppm")
   add_test(NAME cli.relay_refuses_bad_outage COMMAND prescient_cli relay --to-robot 127.0.0.1:9 --outage 3)

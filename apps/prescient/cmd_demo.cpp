@@ -1,4 +1,5 @@
 // apps/prescient/cmd_demo.cpp: `prescient demo` — the whole system end to end, with its report.
+#include <cmath>
 #include <cstdio>
 #include <memory>
 
@@ -30,6 +31,11 @@ void register_demo(CLI::App& app) {
   cmd->add_option("--motions-per-task", a->max_motions_per_task, "play at most this many test motions per task (0: all)")
       ->check(CLI::Range(0, 1000))
       ->capture_default_str();
+  cmd->add_option("--max-motions", a->max_motions, "play at most this many test motions per dataset (0: all)")
+      ->check(CLI::Range(0, 100000))
+      ->capture_default_str();
+  cmd->add_option("--motions", a->generated_motions, "only these generated test motions, task/id (comma separated)")
+      ->delimiter(',');
   cmd->add_flag("--quick", *quick, "one motion per task (about 6 minutes)");
   cmd->add_flag("!--no-generated", a->generated, "skip the generated dataset");
   cmd->add_flag("!--no-putaside", a->putaside, "skip PutasideBox");
@@ -45,10 +51,13 @@ void register_demo(CLI::App& app) {
     const nlohmann::json summary = runtime::run_demo(cfg, [](const std::string& line) {
       std::fprintf(stderr, "%s\n", line.c_str());
     });
+    auto num = [](const nlohmann::json& j, const char* k) {
+      return j.contains(k) && j[k].is_number() ? j[k].get<double>() : std::nan("");
+    };
     for (const nlohmann::json& d : summary["datasets"]) {
       std::printf("%-32s right hand after transition: compensated %.2f cm, delayed %.2f cm, ratio %.2f (offline %.2f)\n",
-                  d.value("title", "").c_str(), d.value("compensated_after_cm", 0.0), d.value("delayed_after_cm", 0.0),
-                  d.value("ratio_after", 0.0), d.value("offline_ratio_after", 0.0));
+                  d.value("title", "").c_str(), num(d, "compensated_after_cm"), num(d, "delayed_after_cm"),
+                  num(d, "ratio_after"), num(d, "offline_ratio_after"));
     }
     std::printf("report: %s/report.html\n", cfg.out_dir.c_str());
   });

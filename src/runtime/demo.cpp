@@ -21,6 +21,7 @@
 #include "prescient/eval/plot.hpp"
 #include "prescient/promp/model_io.hpp"
 #include "prescient/retarget/retarget.hpp"
+#include "prescient/runtime/operator_node.hpp"
 #include "prescient/runtime/process.hpp"
 #include "prescient/sim/plant.hpp"
 #include "prescient/wbc/simulate.hpp"
@@ -118,7 +119,8 @@ std::vector<ErrorSignal> error_signals(const LogTable& t) {
 
 }  // namespace
 
-SessionMetrics session_metrics(const std::string& path, const std::vector<double>& transition_end_in) {
+SessionMetrics session_metrics(const std::string& path, const std::vector<double>& transition_end_in,
+                               const std::string& seen_prefix) {
   const LogTable t = read_log(path);
   const int c_motion = t.column("motion", path), c_mt = t.column("motion_t_s", path), c_mode = t.column("mode", path);
   const std::vector<ErrorSignal> signals = error_signals(t);
@@ -151,7 +153,7 @@ SessionMetrics session_metrics(const std::string& path, const std::vector<double
   std::vector<int> n_all(static_cast<std::size_t>(n_motions), 0), n_after(static_cast<std::size_t>(n_motions), 0);
   std::vector<std::vector<std::pair<int, int>>> cols(ns);
   for (std::size_t s = 0; s < ns; ++s)
-    for (const std::string& p : signals[s].parts) cols[s].push_back({t.column("op_" + p, path), t.column("seen_" + p, path)});
+    for (const std::string& p : signals[s].parts) cols[s].push_back({t.column("op_" + p, path), t.column(seen_prefix + p, path)});
   for (std::size_t r = 0; r < t.rows.size(); ++r) {
     if (t.segment[r] != "motion") continue;
     const std::vector<double>& row = t.rows[r];
@@ -346,12 +348,13 @@ void write_motions(const std::vector<core::Motion>& motions, const fs::path& dir
   }
 }
 
-std::vector<core::Motion> first_per_task(const std::vector<core::Motion>& motions, int per_task) {
-  if (per_task <= 0) return motions;
+std::vector<core::Motion> first_per_task(const std::vector<core::Motion>& motions, int per_task, int max_total) {
   std::map<std::string, int> count;
   std::vector<core::Motion> out;
-  for (const core::Motion& m : motions)
-    if (count[m.task]++ < per_task) out.push_back(m);
+  for (const core::Motion& m : motions) {
+    if (max_total > 0 && static_cast<int>(out.size()) >= max_total) break;
+    if (per_task <= 0 || count[m.task]++ < per_task) out.push_back(m);
+  }
   return out;
 }
 
@@ -425,17 +428,18 @@ ds = d["datasets"]
 fig, axes = plt.subplots(1, len(ds), figsize=(5.2 * len(ds), 4.0), squeeze=False)
 for ax, x in zip(axes[0], ds):
     labels = ["all", "after transition"]
-    comp = [x["compensated_all_cm"], x["compensated_after_cm"]]
-    dela = [x["delayed_all_cm"], x["delayed_after_cm"]]
-    off_c = [x["offline_compensated_all_cm"], x["offline_compensated_after_cm"]]
-    off_d = [x["offline_delayed_all_cm"], x["offline_delayed_after_cm"]]
+    f = lambda v: float("nan") if v is None else v
+    comp = [f(x["compensated_all_cm"]), f(x["compensated_after_cm"])]
+    dela = [f(x["delayed_all_cm"]), f(x["delayed_after_cm"])]
+    off_c = [f(x["offline_compensated_all_cm"]), f(x["offline_compensated_after_cm"])]
+    off_d = [f(x["offline_delayed_all_cm"]), f(x["offline_delayed_after_cm"])]
     pos = np.arange(2)
     w = 0.2
     ax.bar(pos - 1.5 * w, dela, w, color="#7f7f7f", label="not compensated (live)")
     ax.bar(pos - 0.5 * w, comp, w, color="#1f77b4", label="compensated (live)")
     ax.bar(pos + 0.5 * w, off_d, w, color="#c7c7c7", label="not compensated (offline)")
     ax.bar(pos + 1.5 * w, off_c, w, color="#aec7e8", label="compensated (offline)")
-    ax.axhline(x["ideal_cm"], color="k", ls="--", lw=1, label="robot tracking, no delay")
+    ax.axhline(f(x["ideal_cm"]), color="k", ls="--", lw=1, label="robot tracking, no delay")
     ax.set_xticks(pos); ax.set_xticklabels(labels)
     ax.set_ylabel("right-hand error, operator vs seen [cm]")
     ax.set_title("%s (%d motions, %.2f s round trip)" % (x["title"], x["motions"], d["round_trip_s"]))
@@ -485,16 +489,19 @@ std::string html_report(const nlohmann::json& summary) {
 
   h << "<h2>Right hand: what the operator does vs what the operator sees</h2>\n<table><tr><th>dataset</th><th>motions</th>"
        "<th>compensated all [cm]</th><th>delayed all [cm]</th><th>ratio</th><th>compensated after [cm]</th>"
-       "<th>delayed after [cm]</th><th>ratio after</th><th>&le; 1/3</th><th>offline ratio after (eval compensation)</th>"
+       "<th>delayed after [cm]</th><th>ratio after</th><th>&le; 1/3</th><th>live reference ratio after [cm / cm]</th>"
+       "<th>offline ratio after (eval compensation) [cm / cm]</th>"
        "<th>live vs offline</th><th>robot tracking, no delay [cm]</th></tr>\n";
   for (const nlohmann::json& d : summary["datasets"]) {
     const double ra = num_of(d, "ratio_after"), ora = num_of(d, "offline_ratio_after");
-    const double agreement = ra / ora - 1.0;
+    const double rra = num_of(d, "reference_ratio_after");
+    const double agreement = num_of(d, "reference_compensated_after_cm") / num_of(d, "offline_compensated_after_cm") - 1.0;
     h << "<tr><td>" << esc(d.value("title", "")) << "</td><td>" << d.value("motions", 0) << "</td><td>"
       << fixed(num_of(d, "compensated_all_cm"), 2) << "</td><td>" << fixed(num_of(d, "delayed_all_cm"), 2) << "</td><td>"
       << fixed(num_of(d, "ratio_all"), 2) << "</td><td>" << fixed(num_of(d, "compensated_after_cm"), 2) << "</td><td>"
       << fixed(num_of(d, "delayed_after_cm"), 2) << "</td><td><b>" << fixed(ra, 2) << "</b></td><td>" << check(ra <= 1.0 / 3.0)
-      << "</td><td>" << fixed(ora, 2) << " (" << fixed(num_of(d, "offline_compensated_after_cm"), 2) << " / "
+      << "</td><td>" << fixed(rra, 2) << " (" << fixed(num_of(d, "reference_compensated_after_cm"), 2) << " / "
+      << fixed(num_of(d, "reference_delayed_after_cm"), 2) << ")</td><td>" << fixed(ora, 2) << " (" << fixed(num_of(d, "offline_compensated_after_cm"), 2) << " / "
       << fixed(num_of(d, "offline_delayed_after_cm"), 2) << ")</td><td>" << (agreement >= 0 ? "+" : "")
       << fixed(100.0 * agreement, 0) << " % " << check(std::abs(agreement) <= 0.2) << "</td><td>"
       << fixed(num_of(d, "ideal_cm"), 2) << "</td></tr>\n";
@@ -621,8 +628,9 @@ nlohmann::json run_demo(const DemoConfig& cfg_in, const std::function<void(const
   if (cfg.generated) {
     DatasetRun d{"generated", "generated Multiple tasks", {}, {}};
     d.train = core::load_dataset(fs::path(cfg.data_dir) / "generated/multiple_tasks/train/robot");
-    d.test = first_per_task(core::load_dataset(fs::path(cfg.data_dir) / "generated/multiple_tasks/test/robot"),
-                            cfg.max_motions_per_task);
+    d.test = first_per_task(select_motions(core::load_dataset(fs::path(cfg.data_dir) / "generated/multiple_tasks/test/robot"),
+                                           cfg.generated_motions, 0),
+                            cfg.max_motions_per_task, cfg.max_motions);
     datasets.push_back(std::move(d));
   }
   if (cfg.putaside) {
@@ -633,7 +641,7 @@ nlohmann::json run_demo(const DemoConfig& cfg_in, const std::function<void(const
       if (std::find(cfg.putaside_train.begin(), cfg.putaside_train.end(), m.id) != cfg.putaside_train.end()) d.train.push_back(m);
       else if (std::find(cfg.putaside_test.begin(), cfg.putaside_test.end(), m.id) != cfg.putaside_test.end()) d.test.push_back(m);
     }
-    d.test = first_per_task(d.test, cfg.max_motions_per_task);
+    d.test = first_per_task(d.test, cfg.max_motions_per_task, cfg.max_motions);
     if (d.train.empty() || d.test.empty()) throw core::InputError("putaside_box", "the train/test split selects no recording");
     datasets.push_back(std::move(d));
   }
@@ -691,6 +699,9 @@ nlohmann::json run_demo(const DemoConfig& cfg_in, const std::function<void(const
       const SessionMetrics m = session_metrics((s.dir / "operator_log.csv").string(), transition_end);
       if (compensated) transition_end = m.transition_end_s;
       metrics[compensated ? "compensated" : "delayed"] = m;
+      // the same on the reference the arrived state says the robot was tracking: the offline replay's quantity
+      metrics[compensated ? "compensated_ref" : "delayed_ref"] =
+          session_metrics((s.dir / "operator_log.csv").string(), transition_end, "ref_");
       write_text(s.dir / "metrics.json", metrics_json(m).dump(2) + "\n");
     }
     const SessionMetrics& mc = metrics["compensated"];
@@ -705,14 +716,23 @@ nlohmann::json run_demo(const DemoConfig& cfg_in, const std::function<void(const
     dj["compensated_after_cm"] = cm(metric(mc, "right_hand", true));
     dj["delayed_all_cm"] = cm(metric(md, "right_hand", false));
     dj["delayed_after_cm"] = cm(metric(md, "right_hand", true));
-    dj["ratio_all"] = metric(mc, "right_hand", false) / metric(md, "right_hand", false);
-    dj["ratio_after"] = metric(mc, "right_hand", true) / metric(md, "right_hand", true);
+    auto ratio = [](double a, double b) { return std::isfinite(a / b) ? nlohmann::json(a / b) : nlohmann::json(nullptr); };
+    dj["ratio_all"] = ratio(metric(mc, "right_hand", false), metric(md, "right_hand", false));
+    dj["ratio_after"] = ratio(metric(mc, "right_hand", true), metric(md, "right_hand", true));
+    const SessionMetrics& rc = metrics["compensated_ref"];
+    const SessionMetrics& rd = metrics["delayed_ref"];
+    dj["reference_compensated_all_cm"] = cm(metric(rc, "right_hand", false));
+    dj["reference_compensated_after_cm"] = cm(metric(rc, "right_hand", true));
+    dj["reference_delayed_all_cm"] = cm(metric(rd, "right_hand", false));
+    dj["reference_delayed_after_cm"] = cm(metric(rd, "right_hand", true));
+    dj["reference_ratio_all"] = ratio(metric(rc, "right_hand", false), metric(rd, "right_hand", false));
+    dj["reference_ratio_after"] = ratio(metric(rc, "right_hand", true), metric(rd, "right_hand", true));
     dj["offline_compensated_all_cm"] = cm(off_c_all);
     dj["offline_compensated_after_cm"] = cm(off_c_after);
     dj["offline_delayed_all_cm"] = cm(off_d_all);
     dj["offline_delayed_after_cm"] = cm(off_d_after);
-    dj["offline_ratio_all"] = off_c_all / off_d_all;
-    dj["offline_ratio_after"] = off_c_after / off_d_after;
+    dj["offline_ratio_all"] = ratio(off_c_all, off_d_all);
+    dj["offline_ratio_after"] = ratio(off_c_after, off_d_after);
     dj["ideal_cm"] = cm(ideal.value("right_hand_m", kNan));
     dj["ideal"] = ideal;
     dj["motions_after"] = mc.motions_after;

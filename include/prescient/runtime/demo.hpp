@@ -15,7 +15,9 @@
 // the error is |y_op(s) - y_seen(s)|: the operator's own command now against the robot's measured signal as the
 // state that arrived shows it. Per motion, the RMS over the motion's samples ("all") and over those whose state
 // was sampled after the compensated run's transition ended ("after"; the same motion-time window for the delayed
-// run); per dataset the mean over motions; the ratio compensated / delayed.
+// run); per dataset the mean over motions; the ratio compensated / delayed. The same on the reference block of
+// the arrived states (what the robot was asked, the offline replay's quantity) is what is compared with
+// `prescient eval compensation` on the same motions; the difference between the two is the robot's own tracking.
 #pragma once
 
 #include <cstdint>
@@ -35,6 +37,8 @@ struct DemoConfig {
   double jitter_buffer_s = 0.1;        // d of the operator's jitter buffer
   double forward_jitter_s = -1.0;      // sigma of tau_f; < 0: 2/15 tau_f,D (S6)
   int max_motions_per_task = 0;        // 0: every test motion
+  int max_motions = 0;                 // at most this many test motions per dataset, after the above (0: all)
+  std::vector<std::string> generated_motions;  // only these generated test motions ("task/id"; empty: all)
   bool generated = true, putaside = true, fault = true;
   std::vector<std::string> putaside_train = {"1", "2", "3", "4", "5"};  // recording ids (8-10 are never used)
   std::vector<std::string> putaside_test = {"6", "7"};
@@ -57,7 +61,10 @@ struct SessionMetrics {
 // the errors of an operator log (operator_log.csv). transition_end_s: per motion, the motion time from which the
 // "after" window counts; empty: take it from this log (the first played state of the motion whose robot mode was
 // kCompensated). Throws core::InputError naming the file and line on a malformed log.
-SessionMetrics session_metrics(const std::string& operator_log_csv, const std::vector<double>& transition_end_s = {});
+// seen_prefix: "seen_" (the robot's measured signals in the state, the default) or "ref_" (the reference the
+// state says the robot was tracking: the quantity `prescient eval compensation` replays offline)
+SessionMetrics session_metrics(const std::string& operator_log_csv, const std::vector<double>& transition_end_s = {},
+                               const std::string& seen_prefix = "seen_");
 
 // runs everything; progress lines go to progress (one per step and about every 10 s while a session runs).
 // Returns the report's summary (also written as out_dir/report.json); the report is out_dir/report.html.
