@@ -52,7 +52,7 @@ struct CompensationArgs {
   std::vector<std::string> datasets;
   std::vector<std::string> train, test;
   std::string json, plot, blend = "bounded";
-  bool sweep = false;
+  bool sweep = false, per_motion = false;
   DatasetArgs dataset;
   eval::CompensationOptions options;
 };
@@ -75,6 +75,7 @@ void run_compensation(CompensationArgs& a) {
                  a.options.round_trips_s.size());
     report = eval::evaluate_compensation_loo(motions, a.options);
   }
+  if (a.per_motion) std::fputs(eval::format_motions(report).c_str(), stdout);
   std::fputs(eval::format_table(report).c_str(), stdout);
   if (!a.json.empty()) {
     core::write_file_atomic(a.json, eval::to_json(report));
@@ -159,6 +160,9 @@ void register_eval(CLI::App& app) {
   comp->add_option("--train", c->train, "training dataset folders (with --test)");
   comp->add_option("--test", c->test, "test dataset folders (with --train)");
   comp->add_option("--round-trip", c->options.round_trips_s, "mean round trips [s] to replay")->capture_default_str();
+  comp->add_flag("--per-motion", c->per_motion,
+                 "also print one line per replayed motion: recognised task, alpha, onset, end of the transition,\n"
+                 "fallback ticks, right-hand RMS error (compensated / delayed) with and after the transition");
   comp->add_flag("--sweep", c->sweep, "the round trips of Fig. 7: 0, 0.5, 1, 1.5, 2, 3, 4 s");
   comp->add_option("--seed", c->options.seed, "seed of the link's jitter")->capture_default_str();
   comp->add_option("--json", c->json, "write the records as JSON to this file");

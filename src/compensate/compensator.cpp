@@ -264,7 +264,22 @@ void Compensator::update_motion(CompensatorState& s, double operator_now_s) cons
   }
   switch (s.mode) {
     case Mode::kDelayed:
-      if (speed > library_.options.onset_speed && s.n_obs >= 2) {
+      if (s.n_obs >= 2 && library_.options.onset_displacement > 0.0) {
+        // S17 by displacement (promp::detect_onset_displacement, the rule the onset delays were learned with): the
+        // newest observation against the one onset_window_s earlier (not before the last motion ended), the
+        // onset back-dated to where the motion began; O(log n) per tick, O(window) once per motion
+        const double from = std::max(s.newest.stamp_s - library_.options.onset_window_s - 1e-9, s.onset_from_s);
+        const int reference = static_cast<int>(
+            std::lower_bound(s.obs_stamp_s.data(), s.obs_stamp_s.data() + s.n_obs, from) - s.obs_stamp_s.data());
+        const int newest = s.n_obs - 1;
+        if (reference < newest &&
+            promp::displaced(s.obs_values, reference, newest, hands_, library_.options.onset_displacement)) {
+          s.mode = Mode::kRecognising;
+          s.onset_stamp_s =
+              s.obs_stamp_s(promp::backdate_onset(s.obs_stamp_s, s.obs_values, reference, newest, hands_, library_.options));
+          ++s.motions;
+        }
+      } else if (speed > library_.options.onset_speed && s.n_obs >= 2) {
         s.mode = Mode::kRecognising;
         s.onset_stamp_s = s.obs_stamp_s(s.n_obs - 2);
         ++s.motions;
@@ -337,6 +352,7 @@ void Compensator::update_motion(CompensatorState& s, double operator_now_s) cons
         ++s.fallbacks;
       } else if (v_obs >= 1.0 && s.rest_since_s >= 0.0 && s.newest.stamp_s - s.rest_since_s >= config_.rest_time_s) {
         s.mode = Mode::kDelayed;  // the motion ended: the delayed command has caught up with the prediction
+        s.onset_from_s = s.newest.stamp_s;
       }
       break;
     }
@@ -344,6 +360,7 @@ void Compensator::update_motion(CompensatorState& s, double operator_now_s) cons
       if (s.blend_tick >= s.blend_ticks.maxCoeff() && at_rest && s.rest_since_s >= 0.0 &&
           s.newest.stamp_s - s.rest_since_s >= config_.rest_time_s)
         s.mode = Mode::kDelayed;  // back to delayed teleoperation; a new onset starts a new recognition
+        s.onset_from_s = s.newest.stamp_s;
       break;
   }
 }

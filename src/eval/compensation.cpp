@@ -97,6 +97,8 @@ ReplayLog replay(const compensate::Compensator& compensator, const core::Traject
     log.mode[static_cast<std::size_t>(j)] = out.mode;
     log.tau_f_s(j) = out.tau_f_s;
     if (out.mode == compensate::Mode::kCompensated && log.compensated_from_s < 0.0) log.compensated_from_s = t;
+    if (out.mode != compensate::Mode::kDelayed && log.onset_s < 0.0) log.onset_s = t;
+    if (out.mode == compensate::Mode::kFallback) ++log.fallback_ticks;
     if (out.task >= 0) {
       log.task = compensator.library().tasks[static_cast<std::size_t>(out.task)].name;
       log.alpha = out.alpha;
@@ -184,7 +186,18 @@ struct Runner {
       r.tail_s = options.tail_s;
       const compensate::Compensator compensator(library, r.config);
       ReplayLog log = replay(compensator, motion.trajectory, r);
-      collect(acc, order, units, replay_errors(log), tau);
+      const ReplayErrors e = replay_errors(log);
+      collect(acc, order, units, e, tau);
+      MotionRecord m;
+      m.task = motion.task, m.id = motion.id, m.recognised = log.task, m.round_trip_s = tau, m.alpha = log.alpha;
+      m.duration_s = log.motion_duration_s, m.onset_s = log.onset_s, m.compensated_from_s = log.compensated_from_s;
+      m.fallback_ticks = log.fallback_ticks;
+      for (std::size_t k = 0; k < e.signals.size(); ++k)
+        if (e.signals[k] == "right_hand") {
+          m.right_all = e.compensated[k], m.right_all_delayed = e.delayed[k];
+          m.right_after = e.compensated_after[k], m.right_after_delayed = e.delayed_after[k];
+        }
+      report.motions.push_back(m);
       if (motion_index == 0) report.example.push_back(std::move(log));
     }
     ++report.n_motions;
@@ -282,6 +295,17 @@ std::string format_table(const CompensationReport& report) {
                          cell(after), ratio);
     }
   }
+  return out;
+}
+
+std::string format_motions(const CompensationReport& report) {
+  std::string out = fmt::format("{:<20} {:>4} {:>5} {:<20} {:>6} {:>6} {:>6} {:>6} {:>5} {:>15} {:>15}\n", "task", "id", "tau",
+                                "recognised", "alpha", "dur", "onset", "comp", "fb", "right all cm", "right after cm");
+  for (const MotionRecord& m : report.motions)
+    out += fmt::format("{:<20} {:>4} {:>5.2f} {:<20} {:>6.3f} {:>6.2f} {:>6.2f} {:>6.2f} {:>5} {:>7.2f}/{:<7.2f} {:>7.2f}/{:<7.2f}\n",
+                       m.task, m.id, m.round_trip_s, m.recognised == m.task ? std::string("=") : m.recognised, m.alpha,
+                       m.duration_s, m.onset_s, m.compensated_from_s, m.fallback_ticks, 100 * m.right_all,
+                       100 * m.right_all_delayed, 100 * m.right_after, 100 * m.right_after_delayed);
   return out;
 }
 

@@ -77,7 +77,11 @@ std::string to_json(const TaskLibrary& library) {
   root["basis"] = {{"n_basis", library.options.basis.n_basis}, {"width", library.options.basis.width}};
   root["train_options"] = {{"obs_noise_rel", library.options.obs_noise_rel},
                            {"obs_noise_min", library.options.obs_noise_min},
-                           {"onset_speed", library.options.onset_speed}};
+                           {"onset_speed", library.options.onset_speed},
+                           {"onset_displacement", library.options.onset_displacement},
+                           {"onset_window_s", library.options.onset_window_s},
+                           {"onset_backdate", library.options.onset_backdate},
+                           {"onset_backdate_window_s", library.options.onset_backdate_window_s}};
   json tasks = json::array();
   for (const TaskModel& t : library.tasks) {
     json task;
@@ -146,11 +150,22 @@ TaskLibrary from_json(const std::string& text, const std::string& source) {
   library.options.basis.width = in.number(basis, "width", "basis");
   if (library.options.basis.n_basis < 2 || library.options.basis.n_basis > kMaxBasis || library.options.basis.width <= 0)
     in.fail("basis", "n_basis must be in [2, 128] and width > 0");
+  // a model from before the displacement rule: its onset delays were learned with the speed rule
+  library.options.onset_displacement = 0.0;
   if (root.contains("train_options")) {
     library.options.obs_noise_rel = in.number(root["train_options"], "obs_noise_rel", "train_options");
     library.options.obs_noise_min = in.number(root["train_options"], "obs_noise_min", "train_options");
     if (root["train_options"].contains("onset_speed"))
       library.options.onset_speed = in.number(root["train_options"], "onset_speed", "train_options");
+    if (root["train_options"].contains("onset_displacement"))
+      library.options.onset_displacement = in.number(root["train_options"], "onset_displacement", "train_options");
+    if (root["train_options"].contains("onset_window_s"))
+      library.options.onset_window_s = in.number(root["train_options"], "onset_window_s", "train_options");
+    if (root["train_options"].contains("onset_backdate"))
+      library.options.onset_backdate = in.number(root["train_options"], "onset_backdate", "train_options");
+    if (root["train_options"].contains("onset_backdate_window_s"))
+      library.options.onset_backdate_window_s =
+          in.number(root["train_options"], "onset_backdate_window_s", "train_options");
   }
   const int k = library.options.basis.n_basis;
   const json& tasks = in.field(root, "tasks", "");

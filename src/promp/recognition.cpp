@@ -126,6 +126,44 @@ int detect_onset(const core::Trajectory& trajectory, const std::vector<int>& xyz
   return -1;
 }
 
+bool displaced(const Eigen::MatrixXd& values, int reference, int i, const std::vector<int>& xyz_first_columns,
+               double distance) {
+  for (int c : xyz_first_columns)
+    if ((values.row(i).segment(c, 3) - values.row(reference).segment(c, 3)).squaredNorm() > distance * distance)
+      return true;
+  return false;
+}
+
+int backdate_onset(const Eigen::VectorXd& time_s, const Eigen::MatrixXd& values, int reference, int detected,
+                   const std::vector<int>& xyz_first_columns, const TrainOptions& options) {
+  int p = detected;  // the first row at or after time(j) - onset_backdate_window_s (moves back with j)
+  for (int j = detected; j > reference; --j) {
+    while (p > reference && time_s(p - 1) >= time_s(j) - options.onset_backdate_window_s - 1e-9) --p;
+    if (!displaced(values, std::min(p, j), j, xyz_first_columns, options.onset_backdate)) return j;
+  }
+  return reference;
+}
+
+int detect_onset_displacement(const Eigen::VectorXd& time_s, const Eigen::MatrixXd& values, int n_rows,
+                              const std::vector<int>& xyz_first_columns, const TrainOptions& options, int from) {
+  if (xyz_first_columns.empty() || !(options.onset_displacement > 0.0)) return -1;
+  int reference = std::max(from, 0);
+  for (int i = reference + 1; i < n_rows; ++i) {
+    while (reference < i && time_s(reference) < time_s(i) - options.onset_window_s - 1e-9) ++reference;
+    if (displaced(values, reference, i, xyz_first_columns, options.onset_displacement))
+      return backdate_onset(time_s, values, reference, i, xyz_first_columns, options);
+  }
+  return -1;
+}
+
+int detect_onset(const core::Trajectory& trajectory, const std::vector<int>& xyz_first_columns,
+                 const TrainOptions& options) {
+  if (options.onset_displacement > 0.0)
+    return detect_onset_displacement(trajectory.time_s, trajectory.values, trajectory.n_samples(), xyz_first_columns,
+                                     options);
+  return detect_onset(trajectory, xyz_first_columns, options.onset_speed);
+}
+
 double alignment_cost(const TaskModel& task, double alpha, const Eigen::VectorXd& t_rel_s,
                       const Eigen::MatrixXd& values, int n_rows, Eigen::Ref<Eigen::VectorXd> scratch) {
   double cost = 0.0;

@@ -1,6 +1,8 @@
 // promp/task_library.cpp: learning tasks from labelled motions, and conditioning/predicting a whole task.
 #include "prescient/promp/task_library.hpp"
 
+#include "prescient/promp/recognition.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <map>
@@ -95,20 +97,14 @@ TaskModel train_task(const std::string& name, const std::vector<const core::Moti
   fit_signals(task, demos, rates, options);
   const std::vector<int> hands = hand_columns(task.signals);
   double onset_sum = 0.0;
+  int onsets = 0;
   for (const core::Motion* m : demos) {
     const core::Trajectory& t = m->trajectory;
-    for (int i = 1; i < t.n_samples() && !hands.empty(); ++i) {
-      bool moving = false;
-      for (int c : hands)
-        moving = moving || (t.values.row(i).segment(c, 3) - t.values.row(i - 1).segment(c, 3)).norm() /
-                                   (t.time_s(i) - t.time_s(i - 1)) > options.onset_speed;
-      if (moving) {
-        onset_sum += t.time_s(i - 1) - t.time_s(0);
-        break;
-      }
-    }
+    const int onset = hands.empty() ? -1 : detect_onset(t, hands, options);
+    if (onset >= 0) onset_sum += t.time_s(onset) - t.time_s(0), ++onsets;
   }
-  task.onset_delay_s = onset_sum / static_cast<double>(demos.size());
+  // a demonstration without an onset tells nothing of the delay: the mean over those with one
+  task.onset_delay_s = onsets > 0 ? onset_sum / onsets : 0.0;
   return task;
 }
 

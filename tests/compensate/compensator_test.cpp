@@ -767,6 +767,44 @@ TEST(CompensatorMotions, TwoMotionsSeparatedByARestAreBothRecognised) {
   report("second_motion_ratio", a.compensated_rms / a.delayed_rms);
 }
 
+// ------------------------------------------------------------------------------------------------- onset
+
+// a slow reach_up (14 s: peak hand speed 0.08 m/s, under the 0.1 m/s of the per-sample speed rule, as the
+// generated bottle reaches): the displacement rule (the default) marks the onset once a hand is 2 cm from where it
+// was 1 s before, and back-dates it to where the hand's 0.2 s mean speed passed 0.02 m/s (min-jerk: about 1 s
+// into the motion, the hand then 4 mm from rest); the speed rule never fires. Behind a constant 0.5 s.
+TEST(CompensatorOnset, ASlowReachIsDetectedByDisplacementAndItsOnsetBackDated) {
+  double m0 = 0.0;
+  Variant v = test_variant(5, 14.0);
+  v.start_offset.setZero();
+  const Script s = one_motion("reach_up", v, 1.5, 0.0, &m0);
+  const int n_ticks = tick_of(m0 + 3.0);
+  const Batches b = batches(s, constant_delays(s, 0.5), n_ticks);
+  const TickLog r = run(Compensator(library(), config_with(0.5)), b, s.sample(0));
+  EXPECT_EQ(r.state.motions, 1u);
+  const int detected = r.first_tick(Mode::kRecognising);
+  ASSERT_GT(detected, 0);
+  // detected when the first sample 2 cm (right hand) from the one 1 s before arrived, 0.5 s after it was sent
+  int first = 100;
+  while (first < s.n_samples() && (s.sample(first) - s.sample(first - 100)).head<3>().norm() <= 0.02) ++first;
+  EXPECT_NEAR(r.time_s(detected), first * kTick + 0.5, 0.015);
+  EXPECT_GT(first * kTick - m0, 1.2);  // 2 cm take long at that speed
+  // back-dated by at least 0.3 s, to where the hand had left its rest pose by millimetres (about 1 cm)
+  EXPECT_LT(r.state.onset_stamp_s, first * kTick - 0.3);
+  EXPECT_GT(r.state.onset_stamp_s - m0, 0.6);
+  const double moved = (s.at(r.state.onset_stamp_s) - s.sample(0)).head<3>().norm();
+  EXPECT_GT(moved, 0.001);
+  EXPECT_LT(moved, 0.012);  // not the 2 cm of the detection
+  report("slow_reach_onset_backdated_s", r.state.onset_stamp_s - m0);
+
+  promp::TrainOptions legacy;
+  legacy.onset_displacement = 0.0;
+  const promp::TaskLibrary speed_rule = promp::train(make_demos(4, 11), legacy);
+  const TickLog q = run(Compensator(speed_rule, config_with(0.5)), b, s.sample(0));
+  EXPECT_EQ(q.state.motions, 0u);
+  EXPECT_EQ(q.first_tick(Mode::kRecognising), -1);
+}
+
 // ------------------------------------------------------------------------------------ backward delay at run time
 
 // the robot learns tau_b from the operator's link reports: a state told tau_b = 0.5 s behaves exactly like one

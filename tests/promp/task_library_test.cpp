@@ -10,6 +10,7 @@
 
 #include "prescient/core/error.hpp"
 #include "prescient/promp/task_library.hpp"
+#include "prescient/promp/recognition.hpp"
 #include "promp_test_util.hpp"
 
 namespace prescient::promp {
@@ -305,7 +306,8 @@ TEST(TaskLibrary, OnsetDelayIsTheMeanTimeToTheFirstFastHandSample) {
     t.values = Eigen::MatrixXd::Constant(200, 4, 0.4);
     for (int i = onset + 1; i < 200; ++i) t.values(i, 2) = 0.4 + 0.5 * 0.01 * (i - onset);
   }
-  TrainOptions options;  // onset_speed 0.1 m/s
+  TrainOptions options;
+  options.onset_displacement = 0.0;  // the speed rule, onset_speed 0.1 m/s
   TaskModel task = train_task("o", {&demos[0], &demos[1]}, options);
   EXPECT_NEAR(task.onset_delay_s, 0.4, 1e-9);
   // faster than the hand moves: no onset is found, which counts as 0
@@ -316,6 +318,57 @@ TEST(TaskLibrary, OnsetDelayIsTheMeanTimeToTheFirstFastHandSample) {
   for (core::Motion& m : demos) m.trajectory.names = {"a", "b", "c", "d"};
   task = train_task("o", {&demos[0], &demos[1]}, TrainOptions{});
   EXPECT_EQ(task.onset_delay_s, 0.0);
+}
+
+TEST(TaskLibrary, OnsetDelayByDisplacementIsBackDatedToWhereTheSlowMotionBegan) {
+  // at rest, then 0.045 m/s in y (slower than the 0.1 m/s of the speed rule, which never fires) from sample 30
+  // (0.3 s) and 50 (0.5 s), noise-free: the hand is 2 cm away at sample 75 / 95; the onset is back-dated to the
+  // last sample where the hand had moved less than 4 mm in the 0.2 s before: 8 samples of 0.45 mm after the start,
+  // sample 38 / 58 (0.38 / 0.58 s; mean 0.48 s). A demonstration that never moves 2 cm does not count (mean over
+  // the others).
+  std::vector<core::Motion> demos(3);
+  for (int d = 0; d < 3; ++d) {
+    const int onset = d == 0 ? 30 : 50;
+    const double speed = d == 2 ? 0.001 : 0.045;  // the third: 1 mm/s, 1.5 mm in all
+    core::Trajectory& t = demos[static_cast<std::size_t>(d)].trajectory;
+    t.source = "slow" + std::to_string(d);
+    t.names = {"waist_z", "right_hand_x", "right_hand_y", "right_hand_z"};
+    t.units = {"m", "m", "m", "m"};
+    t.time_s = Eigen::VectorXd::LinSpaced(200, 10.0, 11.99);
+    t.values = Eigen::MatrixXd::Constant(200, 4, 0.4);
+    for (int i = onset + 1; i < 200; ++i) t.values(i, 2) = 0.4 + speed * 0.01 * (i - onset);
+  }
+  TrainOptions options;  // onset_displacement 0.02 m over 1 s, back-dated to 4 mm in 0.2 s
+  EXPECT_EQ(detect_onset(demos[0].trajectory, {1}, options), 38);
+  EXPECT_EQ(detect_onset(demos[1].trajectory, {1}, options), 58);
+  EXPECT_EQ(detect_onset(demos[2].trajectory, {1}, options), -1);
+  TaskModel task = train_task("o", {&demos[0], &demos[1], &demos[2]}, options);
+  EXPECT_NEAR(task.onset_delay_s, 0.48, 1e-9);
+  // the speed rule misses all three
+  options.onset_displacement = 0.0;
+  EXPECT_EQ(detect_onset(demos[0].trajectory, {1}, options), -1);
+  task = train_task("o", {&demos[0], &demos[1], &demos[2]}, options);
+  EXPECT_EQ(task.onset_delay_s, 0.0);
+}
+
+TEST(TaskLibrary, OnsetByDisplacementIgnoresASlowDriftAndBackDatesAReachOnTopOfIt) {
+  // a drift of 1 cm/s in x (2 cm take 2 s, longer than the 1 s window) never marks an onset; a reach of 0.5 m/s
+  // in y on top of it from sample 100 does (2 cm from the pose 1 s earlier at sample 104), back-dated to sample
+  // 100, the last one whose 0.2 s before saw less than 4 mm (the drift's 2 mm)
+  core::Trajectory t;
+  t.names = {"right_hand_x", "right_hand_y", "right_hand_z"};
+  t.units = {"m", "m", "m"};
+  t.time_s = Eigen::VectorXd::LinSpaced(300, 0.0, 2.99);
+  t.values = Eigen::MatrixXd::Zero(300, 3);
+  for (int i = 0; i < 300; ++i) t.values(i, 0) = 0.01 * 0.01 * i;
+  TrainOptions options;
+  EXPECT_EQ(detect_onset(t, {0}, options), -1);
+  for (int i = 101; i < 300; ++i) t.values(i, 1) = 0.5 * 0.01 * (i - 100);
+  EXPECT_EQ(detect_onset(t, {0}, options), 100);
+  // from a row in the middle of the reach: the reference is not older than that row, and the back-dating stops
+  // there; from the drift alone (rows 0-100 only): none
+  EXPECT_EQ(detect_onset_displacement(t.time_s, t.values, t.n_samples(), {0}, options, 150), 150);
+  EXPECT_EQ(detect_onset_displacement(t.time_s, t.values, 101, {0}, options, 20), -1);
 }
 
 }  // namespace

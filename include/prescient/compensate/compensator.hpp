@@ -138,6 +138,7 @@ struct CompensatorState {
   double next_refine_s = 0.0;
   double next_recognition_s = 0.0;
   double rest_since_s = -1.0;
+  double onset_from_s = -1e300;       // operator time the last motion ended: the onset's reference is not older
   double diverging_since_s = -1.0;
   promp::TaskPosterior posterior;     // of the current task
   promp::RecognitionWorkspace workspace;

@@ -42,6 +42,8 @@ struct ReplayLog {
   double compensated_from_s = -1.0;  // robot time the transition ended (-1: never)
   std::string task;                  // recognised
   double alpha = 1.0;
+  double onset_s = -1.0;             // robot time the compensator first left kDelayed (-1: never)
+  int fallback_ticks = 0;            // ticks in kFallback
   compensate::PacketStats stats;
 };
 
@@ -81,8 +83,17 @@ struct CompensationRecord {
   int n_motions = 0;                                     // motions with ticks in this category
 };
 
+// one replayed motion (diagnostics: `eval compensation --per-motion`)
+struct MotionRecord {
+  std::string task, id, recognised;
+  double round_trip_s = 0.0, alpha = 1.0, duration_s = 0.0, onset_s = -1.0, compensated_from_s = -1.0;
+  int fallback_ticks = 0;
+  double right_all = 0.0, right_all_delayed = 0.0, right_after = 0.0, right_after_delayed = 0.0;  // [m]
+};
+
 struct CompensationReport {
   std::vector<CompensationRecord> records;
+  std::vector<MotionRecord> motions;
   std::string split;
   std::vector<ReplayLog> example;   // one replay per round trip of the first test motion (for Fig. 6)
   int n_motions = 0;
@@ -94,6 +105,7 @@ CompensationReport evaluate_compensation_loo(const std::vector<core::Motion>& mo
                                              const CompensationOptions& options);
 
 std::string format_table(const CompensationReport& report);
+std::string format_motions(const CompensationReport& report);
 std::string to_json(const CompensationReport& report);
 // Fig. 7a (error vs round trip, right hand) and Fig. 6 (one motion: delays, trajectories, overlay)
 void plot_compensation(const CompensationReport& report, const std::string& path);

@@ -60,6 +60,24 @@ std::vector<int> default_alpha_columns(const TaskLibrary& library);
 int detect_onset(const core::Trajectory& trajectory, const std::vector<int>& xyz_first_columns,
                  double speed_threshold);
 
+// the onset by displacement (TrainOptions::onset_displacement > 0), for rows [0, n_rows) of times (sorted) and
+// values: the first row i at which a hand (column triples from xyz_first_columns) is further than
+// onset_displacement from its position at the reference row (the first row at or after time(i) - onset_window_s,
+// and not before row `from`); returns the back-dated onset (backdate_onset) or -1 when no row qualifies
+int detect_onset_displacement(const Eigen::VectorXd& time_s, const Eigen::MatrixXd& values, int n_rows,
+                              const std::vector<int>& xyz_first_columns, const TrainOptions& options, int from = 0);
+// true when row i is further than distance from row reference on any hand
+bool displaced(const Eigen::MatrixXd& values, int reference, int i, const std::vector<int>& xyz_first_columns,
+               double distance);
+// the last row j in (reference, detected] where no hand had moved more than options.onset_backdate over the
+// options.onset_backdate_window_s before j (still at rest: the motion began after it); reference when none is.
+// O(detected - reference)
+int backdate_onset(const Eigen::VectorXd& time_s, const Eigen::MatrixXd& values, int reference, int detected,
+                   const std::vector<int>& xyz_first_columns, const TrainOptions& options);
+// the onset of a whole trajectory under a library's rule (displacement, or the speed of detect_onset)
+int detect_onset(const core::Trajectory& trajectory, const std::vector<int>& xyz_first_columns,
+                 const TrainOptions& options);
+
 // S17/S18 distance between the observations (times since motion start, values n x N) and a task's prior mean
 // under speed factor alpha, divided by n*N: sum_n sum_t |y_n(t) - phi(alpha t / T)^T mu_n|
 double alignment_cost(const TaskModel& task, double alpha, const Eigen::VectorXd& t_rel_s,

@@ -18,8 +18,9 @@ struct TaskModel {
   double mean_duration_s = 0.0;      // mean demonstration duration T
   std::vector<double> alphas;        // S_alpha_k of S18: T / T_i of each demonstration
   int n_demos = 0;
-  double onset_delay_s = 0.0;        // mean time from a demonstration's start to its motion onset (the first
-                                     // sample where a hand moves faster than TrainOptions::onset_speed)
+  double onset_delay_s = 0.0;        // mean time from a demonstration's start to its motion onset (TrainOptions'
+                                     // rule: detect_onset_displacement, or the first sample where a hand moves
+                                     // faster than onset_speed), over the demonstrations where one is found
 };
 
 // the column of the first axis of every end-effector group (right_hand_x, left_hand_x) present in a signal list
@@ -31,7 +32,14 @@ struct TrainOptions {
   double obs_noise_rel = 0.02;  // observation noise std as a fraction of each signal's spread in the demos
   double obs_noise_min = 1e-4;  // floor of the observation noise std, in the signal's unit
   double onset_speed = 0.10;    // hand speed [m/s] that marks a motion's onset (S17: "the derivative of the
-                                // observed end-effector trajectories exceeds a given threshold")
+                                // observed end-effector trajectories exceeds a given threshold"); only used when
+                                // onset_displacement is 0 (the per-sample rule: slow reaches, 0.06-0.15 m/s at
+                                // their peak, cross it late, on a noise spike, or never)
+  double onset_displacement = 0.02;  // [m] > 0: the onset rule by displacement (detect_onset_displacement): a hand
+  double onset_window_s = 1.0;       // further than this from where it was onset_window_s earlier marks a motion;
+  double onset_backdate = 0.004;     // the onset is back-dated to the last sample where no hand had moved more
+  double onset_backdate_window_s = 0.2;  // than onset_backdate [m] in the onset_backdate_window_s before it (a
+                                     // mean speed of 0.02 m/s: still at rest; where the motion really began)
 };
 
 // the learned tasks; immutable once trained, shared by every run
