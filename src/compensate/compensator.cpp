@@ -358,9 +358,10 @@ void Compensator::update_motion(CompensatorState& s, double operator_now_s) cons
     }
     case Mode::kFallback:
       if (s.blend_tick >= s.blend_ticks.maxCoeff() && at_rest && s.rest_since_s >= 0.0 &&
-          s.newest.stamp_s - s.rest_since_s >= config_.rest_time_s)
+          s.newest.stamp_s - s.rest_since_s >= config_.rest_time_s) {
         s.mode = Mode::kDelayed;  // back to delayed teleoperation; a new onset starts a new recognition
         s.onset_from_s = s.newest.stamp_s;
+      }
       break;
   }
 }
