@@ -90,6 +90,7 @@ CompensatorState Compensator::make_state(const Eigen::VectorXd& initial) const {
   s.workspace = promp::make_workspace(library_);
   s.recognition.task_costs.resize(library_.tasks.size());
   s.blend_ticks = Eigen::VectorXd::Zero(n_signals_);
+  s.diverged.assign(library_.tasks.size(), 0);
   s.last_prediction = initial;
   s.reference = initial;
   s.anchor = initial;
@@ -246,6 +247,24 @@ bool Compensator::diverging(CompensatorState& s) const {
   return true;
 }
 
+void Compensator::start_transition(CompensatorState& s, double operator_now_s) const {
+  s.phase = 0.0;
+  s.next_refine_s = operator_now_s + config_.refine_period_s;
+  // blend set-up (S28): Delta y between the delayed command and the first prediction
+  predict_at(s, target_phase(s, operator_now_s + s.tau_b_s), s.last_prediction, s.posterior.scratch);
+  if (config_.anchor_to_observation) {
+    predict_at(s, target_phase(s, s.newest.stamp_s), s.anchor, s.posterior.scratch);
+    for (int c = 0; c < n_signals_; ++c) s.last_prediction(c) += s.newest.reference[static_cast<std::size_t>(c)] - s.anchor(c);
+  }
+  for (int c = 0; c < n_signals_; ++c) {
+    const double dy = std::abs(s.last_prediction(c) - s.newest.reference[static_cast<std::size_t>(c)]) * blend_scale_(c);
+    s.blend_ticks(c) = config_.blend == BlendMode::kPaper ? dy : std::min(dy, config_.blend_max_s / config_.tick_s);
+  }
+  s.blend_tick = 0;
+  s.diverging_since_s = -1.0;
+  s.mode = Mode::kTransition;
+}
+
 void Compensator::update_motion(CompensatorState& s, double operator_now_s) const {
   // hand speed of the newest pair of observations
   double speed = 0.0;
@@ -296,25 +315,8 @@ void Compensator::update_motion(CompensatorState& s, double operator_now_s) cons
         recognise_and_condition(s);
       }
       if (ready) {
-        s.phase = 0.0;
-        s.next_refine_s = operator_now_s + config_.refine_period_s;
-        // blend set-up (S28): Delta y between the delayed command and the first prediction
-        predict_at(s, target_phase(s, operator_now_s + s.tau_b_s), s.last_prediction,
-                   s.posterior.scratch);
-        if (config_.anchor_to_observation) {
-          predict_at(s, target_phase(s, s.newest.stamp_s), s.anchor, s.posterior.scratch);
-          for (int c = 0; c < n_signals_; ++c)
-            s.last_prediction(c) += s.newest.reference[static_cast<std::size_t>(c)] - s.anchor(c);
-        }
-        for (int c = 0; c < n_signals_; ++c) {
-          const double dy = std::abs(s.last_prediction(c) - s.newest.reference[static_cast<std::size_t>(c)]) *
-                            blend_scale_(c);
-          s.blend_ticks(c) = config_.blend == BlendMode::kPaper ? dy
-                                                                : std::min(dy, config_.blend_max_s / config_.tick_s);
-        }
-        s.blend_tick = 0;
-        s.diverging_since_s = -1.0;
-        s.mode = Mode::kTransition;
+        std::fill(s.diverged.begin(), s.diverged.end(), 0);
+        start_transition(s, operator_now_s);
       }
       break;
     }
@@ -349,6 +351,8 @@ void Compensator::update_motion(CompensatorState& s, double operator_now_s) cons
         }
         s.blend_tick = 0;
         s.mode = Mode::kFallback;
+        s.diverged[static_cast<std::size_t>(s.task)] = 1;
+        s.next_recognition_s = operator_now_s;
         ++s.fallbacks;
       } else if (v_obs >= 1.0 && s.rest_since_s >= 0.0 && s.newest.stamp_s - s.rest_since_s >= config_.rest_time_s) {
         s.mode = Mode::kDelayed;  // the motion ended: the delayed command has caught up with the prediction
@@ -357,6 +361,21 @@ void Compensator::update_motion(CompensatorState& s, double operator_now_s) cons
       break;
     }
     case Mode::kFallback:
+      if (config_.rerecognise_after_fallback && s.blend_tick >= s.blend_ticks.maxCoeff() && !at_rest &&
+          operator_now_s >= s.next_recognition_s) {
+        // a second chance: the motion observed so far (longer than at the first recognition) recognised again;
+        // a task other than those that diverged in this motion is taken up with a new transition from the delayed
+        // command (where the fallback's blend ended)
+        s.next_recognition_s = operator_now_s + config_.recognition_period_s;
+        const int failed = s.task;
+        recognise_and_condition(s);
+        if (!s.diverged[static_cast<std::size_t>(s.task)] && !diverging(s)) {
+          ++s.rerecognitions;
+          start_transition(s, operator_now_s);
+          break;
+        }
+        s.task = failed;  // the fallback goes on (its blend reads no posterior)
+      }
       if (s.blend_tick >= s.blend_ticks.maxCoeff() && at_rest && s.rest_since_s >= 0.0 &&
           s.newest.stamp_s - s.rest_since_s >= config_.rest_time_s) {
         s.mode = Mode::kDelayed;  // back to delayed teleoperation; a new onset starts a new recognition

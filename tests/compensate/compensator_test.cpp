@@ -734,6 +734,54 @@ TEST(CompensatorFallback, InDistributionMotionsDoNotFallBack) {
   }
 }
 
+// a recognition made on too little motion (0.1 s after the onset, whatever the confidence: the three reaches
+// from home look alike) can pick the wrong task; its fallback (S29) is then followed by a second recognition on
+// the longer observation, which takes up the right task with a new transition. Without it, the motion stays
+// delayed to its end. Each reach behind a constant 0.5 s.
+TEST(CompensatorFallback, AWrongRecognitionIsCorrectedAfterTheFallback) {
+  CompensatorConfig config = config_with(0.5);
+  config.recognition_window_s = 0.1;
+  config.early_recognition_s = 0.1;
+  config.early_confidence = 0.0;
+  CompensatorConfig without = config;
+  without.rerecognise_after_fallback = false;
+  const Compensator comp(library(), config), plain(library(), without);
+  int corrected = 0;
+  for (const char* name : {"reach_down", "reach_forward", "reach_up"}) {
+    SCOPED_TRACE(name);
+    double m0 = 0.0;
+    const Variant v = test_variant(21);
+    const Script s = one_motion(name, v, 1.0, 1.0, &m0);
+    const Batches b = batches(s, constant_delays(s, 0.5), tick_of(s.duration_s() + 0.5));
+    const TickLog r = run(comp, b, s.sample(0)), q = run(plain, b, s.sample(0));
+    const int jt = r.first_tick(Mode::kTransition);
+    ASSERT_GE(jt, 0);
+    const std::string first = library().tasks[static_cast<std::size_t>(r.task[static_cast<std::size_t>(jt)])].name;
+    const int jc = r.first_tick(Mode::kCompensated, jt);
+    ASSERT_GE(jc, 0);
+    const int jf = r.first_tick(Mode::kFallback, jc);
+    if (first == name) {
+      EXPECT_EQ(r.state.fallbacks, 0u);
+      continue;
+    }
+    ++corrected;
+    ASSERT_GT(jf, jc);
+    EXPECT_EQ(r.state.rerecognitions, 1u);
+    const int jt2 = r.first_tick(Mode::kTransition, jf);
+    ASSERT_GT(jt2, jf);
+    EXPECT_EQ(library().tasks[static_cast<std::size_t>(r.task[static_cast<std::size_t>(jt2)])].name, name);
+    EXPECT_GT(r.first_tick(Mode::kCompensated, jt2), jt2);
+    // anticipated over the compensated ticks (those of the wrong task before the fallback included)
+    const Anticipation a = anticipation(r, s, m0 + v.duration_s, 0.5);
+    EXPECT_EQ(q.state.rerecognitions, 0u);
+    EXPECT_EQ(q.first_tick(Mode::kTransition, q.first_tick(Mode::kFallback) + 1), -1);
+    EXPECT_GT(a.ticks, 20);
+    EXPECT_LT(a.compensated_rms, 0.7 * a.delayed_rms);
+    report(std::string("rerecognised_ratio_") + name, a.compensated_rms / a.delayed_rms);
+  }
+  EXPECT_GE(corrected, 1);  // the premature recognition was wrong at least once
+}
+
 // ----------------------------------------------------------------------------------------------- motions in a row
 
 TEST(CompensatorMotions, TwoMotionsSeparatedByARestAreBothRecognised) {

@@ -83,6 +83,10 @@ struct CompensatorConfig {
   double obs_noise_scale = 9.0;         // conditioning noise variance, times the model's (trust the prior more
                                         // than eval prediction does: the phase of early observations is uncertain)
   double recognition_period_s = 0.05;   // while recognising, attempts are this far apart (each costs ~ms)
+  bool rerecognise_after_fallback = true;  // after a fallback (S29), once its blend ended and while the operator
+                                        // still moves, recognise the motion again (every recognition_period_s);
+                                        // a task that did not diverge in this motion starts a new transition
+                                        // (beyond the paper: its fallback stays delayed until the next rest)
   // recognition and speed search; the speed search scores every third observation of the hands
   promp::RecognitionOptions recognition = [] {
     promp::RecognitionOptions r;
@@ -149,7 +153,8 @@ struct CompensatorState {
   Eigen::VectorXd last_prediction;    // (N) Y_p of S29
   Eigen::VectorXd reference;          // (N) what step() returned last
   Eigen::VectorXd anchor;             // (N) posterior mean at the newest observation's phase
-  std::uint64_t fallbacks = 0, motions = 0;
+  std::vector<char> diverged;         // (n_tasks) tasks that fell back in the current motion
+  std::uint64_t fallbacks = 0, motions = 0, rerecognitions = 0;
 };
 
 // what one tick returns
@@ -192,6 +197,7 @@ class Compensator {
   void receive(CompensatorState& s, const CommandPacket& p, double operator_now_s) const;
   void update_motion(CompensatorState& s, double operator_now_s) const;
   void recognise_and_condition(CompensatorState& s) const;
+  void start_transition(CompensatorState& s, double operator_now_s) const;
   double target_phase(const CompensatorState& s, double operator_time_s) const;
   void predict_at(const CompensatorState& s, double phase, Eigen::Ref<Eigen::VectorXd> out,
                   Eigen::Ref<Eigen::VectorXd> phi) const;
