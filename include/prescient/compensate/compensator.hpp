@@ -56,7 +56,10 @@ struct CompensatorConfig {
   double backward_delay_s = 0.0;        // tau_b,D: deterministic robot-to-operator delay
   double jitter_buffer_s = 0.0;         // d: the operator's fixed jitter buffer; tau_b = tau_b,D + d
   double clock_offset_s = 0.0;          // operator clock - robot clock (0 with synchronised clocks)
-  double recognition_window_s = 0.5;    // motion observed after onset before recognising
+  double recognition_window_s = 0.8;    // motion observed after onset before recognising (from the back-dated
+                                        // onset of the displacement rule, which adds the motion's slow start:
+                                        // 0.8 s chosen by leave-one-out on the generated train split, where 0.5
+                                        // recognised 7 of 54 motions wrongly at first, 0.8 2)
   double early_recognition_s = 0.1;     // recognise already after this much motion when the recognition is
                                         // confident (margin to the runner-up >= early_confidence; always true
                                         // with a one-task library)
