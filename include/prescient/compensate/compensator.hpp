@@ -56,7 +56,10 @@ struct CompensatorConfig {
   double backward_delay_s = 0.0;        // tau_b,D: deterministic robot-to-operator delay
   double jitter_buffer_s = 0.0;         // d: the operator's fixed jitter buffer; tau_b = tau_b,D + d
   double clock_offset_s = 0.0;          // operator clock - robot clock (0 with synchronised clocks)
-  double recognition_window_s = 0.5;    // motion observed after onset before recognising
+  double recognition_window_s = 0.8;    // motion observed after onset before recognising (from the back-dated
+                                        // onset of the displacement rule, which adds the motion's slow start:
+                                        // 0.8 s chosen by leave-one-out on the generated train split, where 0.5
+                                        // recognised 7 of 54 motions wrongly at first, 0.8 2)
   double early_recognition_s = 0.1;     // recognise already after this much motion when the recognition is
                                         // confident (margin to the runner-up >= early_confidence; always true
                                         // with a one-task library)
@@ -83,6 +86,10 @@ struct CompensatorConfig {
   double obs_noise_scale = 9.0;         // conditioning noise variance, times the model's (trust the prior more
                                         // than eval prediction does: the phase of early observations is uncertain)
   double recognition_period_s = 0.05;   // while recognising, attempts are this far apart (each costs ~ms)
+  bool rerecognise_after_fallback = true;  // after a fallback (S29), once its blend ended and while the operator
+                                        // still moves, recognise the motion again (every recognition_period_s);
+                                        // a task that did not diverge in this motion starts a new transition
+                                        // (beyond the paper: its fallback stays delayed until the next rest)
   // recognition and speed search; the speed search scores every third observation of the hands
   promp::RecognitionOptions recognition = [] {
     promp::RecognitionOptions r;
@@ -138,6 +145,7 @@ struct CompensatorState {
   double next_refine_s = 0.0;
   double next_recognition_s = 0.0;
   double rest_since_s = -1.0;
+  double onset_from_s = -1e300;       // operator time the last motion ended: the onset's reference is not older
   double diverging_since_s = -1.0;
   promp::TaskPosterior posterior;     // of the current task
   promp::RecognitionWorkspace workspace;
@@ -148,7 +156,8 @@ struct CompensatorState {
   Eigen::VectorXd last_prediction;    // (N) Y_p of S29
   Eigen::VectorXd reference;          // (N) what step() returned last
   Eigen::VectorXd anchor;             // (N) posterior mean at the newest observation's phase
-  std::uint64_t fallbacks = 0, motions = 0;
+  std::vector<char> diverged;         // (n_tasks) tasks that fell back in the current motion
+  std::uint64_t fallbacks = 0, motions = 0, rerecognitions = 0;
 };
 
 // what one tick returns
@@ -191,6 +200,7 @@ class Compensator {
   void receive(CompensatorState& s, const CommandPacket& p, double operator_now_s) const;
   void update_motion(CompensatorState& s, double operator_now_s) const;
   void recognise_and_condition(CompensatorState& s) const;
+  void start_transition(CompensatorState& s, double operator_now_s) const;
   double target_phase(const CompensatorState& s, double operator_time_s) const;
   void predict_at(const CompensatorState& s, double phase, Eigen::Ref<Eigen::VectorXd> out,
                   Eigen::Ref<Eigen::VectorXd> phi) const;
