@@ -121,6 +121,7 @@ struct WholeBodyController::Impl {
   std::array<Eigen::Vector3d, 2> sole_target_m;
   std::array<Eigen::Matrix3d, 2> sole_target_rotation;
   Eigen::Matrix3d root_target_rotation = Eigen::Matrix3d::Identity();
+  Eigen::Vector2d com_rate = Eigen::Vector2d::Zero();  // the CoM velocity target of the last solved tick
 
   ~Impl() {
     if (data != nullptr) mj_deleteData(data);
@@ -231,6 +232,7 @@ void WholeBodyController::reset(const mjData& plant_data) {
   support_.min_xy_m = lo;
   support_.max_xy_m = hi;
   for (int i = 0; i < sim::kJointCount; ++i) q_command_rad_(i) = s.q(i);
+  s.com_rate.setZero();
   counters_ = ControllerCounters{};
   reset_warm_start(workspace_);
 }
@@ -319,8 +321,22 @@ ControlStatus WholeBodyController::step(const ControlReference& ref) {
   const Eigen::Vector2d lo = support_.min_xy_m.array() + config_.support_margin_m;
   const Eigen::Vector2d hi = support_.max_xy_m.array() - config_.support_margin_m;
   const Eigen::Vector2d com_target = ref.com_xy_m.cwiseMax(lo).cwiseMin(hi);
-  Eigen::Vector2d com_rate = ref.com_xy_m_s + k * (com_target - com.head<2>());
+  Eigen::Vector2d com_rate = Eigen::Vector2d::Zero();
+  const double a_max = config_.max_com_acceleration_m_s2;
+  for (int axis = 0; axis < 2; ++axis) {
+    const double e = com_target(axis) - com(axis);
+    double feedback = k * e;
+    if (a_max > 0.0) {
+      const double stoppable = std::sqrt(2.0 * a_max * std::abs(e));  // the speed that can stop within |e|
+      feedback = std::clamp(feedback, -stoppable, stoppable);
+    }
+    com_rate(axis) = ref.com_xy_m_s(axis) + feedback;
+  }
   com_rate = com_rate.cwiseMax(-config_.max_com_speed_m_s).cwiseMin(config_.max_com_speed_m_s);
+  if (a_max > 0.0) {
+    const Eigen::Vector2d change = (com_rate - s.com_rate).cwiseMax(-a_max * dt).cwiseMin(a_max * dt);
+    com_rate = s.com_rate + change;
+  }
   for (int axis = 0; axis < 2; ++axis) {
     p.A.row(kRowCom + axis) = s.jac_com.row(axis);
     p.lbA(kRowCom + axis) = p.ubA(kRowCom + axis) = com_rate(axis);
@@ -358,12 +374,15 @@ ControlStatus WholeBodyController::step(const ControlReference& ref) {
   }
 
   const QpStatus status = solve_qp(p, config_.qp, workspace_, result_);
+  s.com_rate = com_rate;
   if (status != QpStatus::kOptimal) {
+    s.com_rate.setZero();  // the command is held: the CoM stops
     ++counters_.qp_failures;
     counters_.last_qp_failure = status;
     return ControlStatus::kQpFailed;
   }
   if (!result_.x.allFinite()) {
+    s.com_rate.setZero();
     ++counters_.non_finite_solutions;
     return ControlStatus::kNonFiniteSolution;
   }
@@ -375,6 +394,7 @@ ControlStatus WholeBodyController::step(const ControlReference& ref) {
   for (int i = 0; i < m.nq; ++i) finite = finite && std::isfinite(s.data->qpos[i]);
   if (!finite) {
     for (int i = 0; i < m.nq; ++i) s.data->qpos[i] = s.qpos_before(i);
+    s.com_rate.setZero();
     ++counters_.non_finite_solutions;
     return ControlStatus::kNonFiniteSolution;
   }

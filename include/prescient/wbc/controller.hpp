@@ -56,10 +56,22 @@ struct ControllerConfig {
   double max_hand_speed_m_s = 0.8;  // caps |v*| of the hands: a reference jump moves them at this speed (the
                                     // retargeted hands peak near 0.55 m/s; at 1.5 m/s a 10 cm step shakes the
                                     // robot enough to slide its feet by 4 mm)
-  double max_com_speed_m_s = 0.15;  // caps the CoM x/y targets (keeps the CoM equalities inside the joint speeds
-                                    // and the ZMP rows)
+  // caps the CoM x/y velocity targets (keeps the CoM equalities inside the joint speeds and the ZMP rows). Was 0.15:
+  // the compensator's references of tests/data/ref_fall.csv (a deep squat, waist 0.47 m, torso pitch 0.58 rad,
+  // the ankles at their 35 deg dorsiflexion limit, while the CoM x reference comes back from 0.057 to 0.009 m in
+  // 0.4 s) made the CoM equality swing the whole body (the commanded pelvis 0.52 -> 0.38 m against a 0.47 m
+  // reference): the robot rocked onto its toes, then fell over its heels. Measured on that file: it falls at 0.15,
+  // 0.10 and 0.08 m/s and stands at 0.06 and 0.05; the 48 shipped motions are unchanged at 0.06 (no fall, the
+  // worst foot slide 0.47 -> 0.51 mm, the same hand RMS)
+  double max_com_speed_m_s = 0.06;
   double max_waist_speed_m_s = 0.3;
   double support_margin_m = 0.02;   // the support polygon shrunk by this much on every side
+  // caps the change of the CoM x/y velocity targets [m/s²] (0: off): the ZMP rows are quasi-static, blind to the
+  // body's accelerations (the linear inverted pendulum puts the ZMP (z_c/g) c̈ behind the CoM, 1 cm per 0.2 m/s² at
+  // z_c = 0.5 m). The feedback is shaped to stop within the cap, |v| <= sqrt(2 a |e|), and the target slew-limited by
+  // a dt per tick. Alone it does not keep ref_fall.csv standing (fell at 0.3, 0.5 and 1.0 with the 0.15 m/s cap);
+  // with the 0.06 m/s cap it halves the rocking (worst foot slide 2.1 -> 1.7 mm there)
+  double max_com_acceleration_m_s2 = 0.5;
   double joint_limit_margin_rad = 0.005;
   // the knees stay bent at least this much (knee flexion is negative: the knees' upper bound becomes -this). A
   // stretched knee is the legs' singularity: there the pelvis height barely depends on the knee, so the IK drives
