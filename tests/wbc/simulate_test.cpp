@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "prescient/core/csv.hpp"
 #include "prescient/core/dataset.hpp"
 #include "prescient/core/error.hpp"
 #include "prescient/core/xsens.hpp"
@@ -168,6 +169,36 @@ TEST(Simulate, NonFiniteReferenceIsRefusedBeforeSimulating) {
   WholeBodyController controller(plant.model());
   EXPECT_THROW(simulate(reference, plant, controller), core::InputError);
   EXPECT_EQ(plant.time_s(), 0.0);
+}
+
+}  // namespace
+}  // namespace prescient::wbc
+
+namespace prescient::wbc {
+namespace {
+
+// the compensator's references of a live run in which the robot fell backward (tests/data/ref_fall.csv: the 42
+// signals of a robot log, 11 s): a deep squat (waist 0.47 m, torso pitch 0.58 rad, the ankles at their dorsiflexion
+// limit) while the CoM x reference comes back from 0.057 to 0.009 m in 0.4 s. With the CoM speed capped at 0.15 m/s
+// the robot rocked onto its toes and fell over its heels at t = 4.8 s; at 0.06 m/s (and the CoM target's slew limit)
+// it stands. The feet rock on an edge there (the measured ZMP ~2 mm outside, a foot slides ~2 mm): not the shipped
+// motions' < 1 mm, so the bounds are looser
+TEST(Simulate, CompensatorSquatReferencesStand) {
+  const core::Trajectory reference =
+      maybe_sliced(core::read_csv(std::filesystem::path(PRESCIENT_SOURCE_DIR) / "tests/data/ref_fall.csv"));
+  sim::Plant plant;
+  WholeBodyController controller(plant.model(), untimed());
+  const SimulationReport r = simulate(reference, plant, controller);
+  std::printf("ref_fall: hands RMS r %.2f l %.2f cm, CoM margin min %.1f mm, ZMP margin min %.1f mm, feet slide %.3f mm\n",
+              100 * r.right_hand_rms_m, 100 * r.left_hand_rms_m, 1e3 * r.min_com_margin_m, 1e3 * r.min_cop_margin_m,
+              1e3 * r.max_foot_slide_m);
+  EXPECT_FALSE(r.fell);
+  EXPECT_GE(r.min_com_margin_m, 0.0);
+  EXPECT_LT(r.max_foot_slide_m, 4e-3);
+  EXPECT_LT(r.right_hand_rms_m, 0.04);
+  EXPECT_LT(r.left_hand_rms_m, 0.04);
+  EXPECT_EQ(r.counters.qp_failures, 0);
+  EXPECT_EQ(r.plant_unstable_steps, 0);
 }
 
 }  // namespace
