@@ -88,6 +88,31 @@ void signal_bounds(const std::vector<std::string>& names, const sim::Plant& plan
   }
 }
 
+// the fastest each signal's reference may change (the SafetySupervisor's slew limit): the controller's own caps
+// (hands 0.8 m/s, CoM ground projection 0.06 m/s, waist 0.3 m/s: wbc::ControllerConfig) applied to the reference
+// itself, so that every task moves together, and 1.5 rad/s for the posture joints. Measured on two falls of the
+// live robot under compensated references (tests/data/ref_fall.csv and the demo's box_pick_low squat): with the
+// controller's caps alone it fell; with the references slew-limited it stands.
+Eigen::VectorXd signal_rates(const std::vector<std::string>& names, const wbc::ControllerConfig& controller) {
+  Eigen::VectorXd rate(static_cast<Eigen::Index>(names.size()));
+  for (std::size_t c = 0; c < names.size(); ++c) {
+    const wbc::ColumnSignal s = wbc::column_signal(names[c]);
+    double r = 1.5;
+    switch (s.signal) {
+      case wbc::Signal::kComX:
+      case wbc::Signal::kComY: r = controller.max_com_speed_m_s; break;
+      case wbc::Signal::kComZ:
+      case wbc::Signal::kWaistZ: r = controller.max_waist_speed_m_s; break;
+      case wbc::Signal::kRightHand:
+      case wbc::Signal::kLeftHand: r = controller.max_hand_speed_m_s; break;
+      case wbc::Signal::kJoint:
+      case wbc::Signal::kUnknown: r = 1.5; break;
+    }
+    rate(static_cast<Eigen::Index>(c)) = r;
+  }
+  return rate;
+}
+
 // what the predictor publishes for the control thread
 struct Published {
   bool valid = false;
@@ -150,6 +175,7 @@ nlohmann::json RobotReport::to_json() const {
                               {"from_future", compensator_packets.from_future}, {"too_old", compensator_packets.too_old},
                               {"reordered", compensator_packets.reordered}};
   j["safety"] = {{"non_finite", safety.non_finite}, {"clamped_ticks", safety.clamped},
+                 {"rate_limited_ticks", safety.rate_limited},
                  {"engagements", safety.engagements}, {"holds", safety.holds}, {"returns", safety.returns}};
   nlohmann::json times;
   for (int s = 0; s < 6; ++s) times[to_string(static_cast<SafetyState>(s))] = safety_time_s[static_cast<std::size_t>(s)];
@@ -548,6 +574,7 @@ RobotReport RobotNode::run(const std::atomic<bool>& stop_requested, const std::f
   signal_bounds(s.names, plant, controller.support_polygon(), controller.config().support_margin_m,
                 plant.root_pose_world().position_world_m.z(), safety_config.lower, safety_config.upper);
   safety_config.safe = safety_config.safe.cwiseMax(safety_config.lower).cwiseMin(safety_config.upper);
+  safety_config.max_rate = signal_rates(s.names, controller.config());
   SafetySupervisor safety(safety_config);
 
   std::atomic<bool> stop{false};

@@ -27,9 +27,13 @@ SafetySupervisor::SafetySupervisor(SafetyConfig config) : config_(std::move(conf
   if (!(config_.engage_s > 0.0) || !(config_.return_s > 0.0) || !(config_.hold_after_s > 0.0) ||
       !(config_.return_after_s >= config_.hold_after_s))
     throw std::invalid_argument("safety: ramps must be > 0 s and return_after_s >= hold_after_s > 0");
+  if (config_.max_rate.size() != 0 && (config_.max_rate.size() != n || !(config_.max_rate.array() > 0.0).all() ||
+                                       !config_.max_rate.allFinite()))
+    throw std::invalid_argument("safety: max_rate must be empty or hold one finite rate > 0 per signal");
   output_ = config_.safe;
   ramp_from_ = config_.safe;
   target_ = config_.safe;
+  previous_ = config_.safe;
 }
 
 void SafetySupervisor::start_ramp(SafetyState to, double now_s) {
@@ -92,6 +96,22 @@ SafetyState SafetySupervisor::step(double now_s, bool commands_alive, double sin
       break;
     }
   }
+  if (config_.max_rate.size() != 0 && have_previous_) {
+    const double dt = std::clamp(now_s - previous_s_, 0.0, 0.1);
+    bool limited = false;
+    for (Eigen::Index c = 0; c < output_.size(); ++c) {
+      const double step = config_.max_rate(c) * dt;
+      const double d = output_(c) - previous_(c);
+      if (d > step || d < -step) {
+        output_(c) = previous_(c) + std::clamp(d, -step, step);
+        limited = true;
+      }
+    }
+    if (limited) ++counters_.rate_limited;
+  }
+  previous_ = output_;
+  previous_s_ = now_s;
+  have_previous_ = true;
   out = output_;
   return state_;
 }

@@ -107,6 +107,31 @@ TEST(Safety, NonFiniteIsRefusedAndOutOfBoundsClamped) {
   EXPECT_EQ(s.state(), SafetyState::kHolding);
 }
 
+TEST(Safety, TheOutputNeverChangesFasterThanItsMaxRate) {
+  SafetyConfig c = config2();
+  c.max_rate = Eigen::Vector2d(0.5, 2.0);  // [unit/s]
+  SafetySupervisor s(c);
+  Eigen::VectorXd out(2), prev(2);
+  double t = 0.0;
+  for (; t < 1.5; t += kDt) s.step(t, true, 0.0, Eigen::Vector2d(0.0, 0.0), out);
+  prev = out;
+  // a jump of the desired reference by 0.8 in both signals: signal 0 follows at 0.5/s, signal 1 at 2/s
+  double max0 = 0.0, max1 = 0.0;
+  for (int k = 0; k < 200; ++k, t += kDt) {
+    s.step(t, true, 0.0, Eigen::Vector2d(0.8, 0.8), out);
+    max0 = std::max(max0, std::abs(out(0) - prev(0)));
+    max1 = std::max(max1, std::abs(out(1) - prev(1)));
+    prev = out;
+  }
+  EXPECT_LE(max0, 0.5 * kDt + 1e-12);
+  EXPECT_LE(max1, 2.0 * kDt + 1e-12);
+  EXPECT_NEAR(out(0), 0.8, 1e-9);  // 0.8 at 0.5/s takes 1.6 s < 2 s
+  EXPECT_NEAR(out(1), 0.8, 1e-9);
+  EXPECT_GT(s.counters().rate_limited, 100u);
+  c.max_rate = Eigen::Vector2d(0.5, 0.0);
+  EXPECT_THROW(SafetySupervisor{c}, std::invalid_argument);
+}
+
 TEST(Safety, RefusesInconsistentConfiguration) {
   SafetyConfig c = config2();
   c.safe = Eigen::Vector2d(2.0, 0.0);

@@ -9,7 +9,9 @@
 // Every change of who drives the robot (operator or predictor -> hold -> safe posture -> operator) is a ramp from
 // the reference the robot had (a smoothstep in time), so the first frame and every resumption are jump-free. A
 // desired reference that is not finite is refused (the previous output stays); a finite one is clamped into
-// per-signal bounds (the robot's workspace and joint limits), and both are counted.
+// per-signal bounds (the robot's workspace and joint limits), and both are counted. Every output then changes at
+// most max_rate x dt per tick (a slew-rate limit, all signals at once): a reference that jumps, e.g. the blend
+// into a prediction 1.5 s ahead, reaches the robot as a motion it can follow while balancing.
 #pragma once
 
 #include <cstdint>
@@ -27,6 +29,7 @@ struct SafetyConfig {
   double return_s = 4.0;       // the slow ramp to the safe posture
   Eigen::VectorXd lower, upper;  // (N) bounds of every signal
   Eigen::VectorXd safe;          // (N) the safe posture (the robot's home), inside the bounds
+  Eigen::VectorXd max_rate;      // (N) the fastest each signal's output may change [unit/s]; empty: no limit
 };
 
 struct SafetyCounters {
@@ -35,6 +38,7 @@ struct SafetyCounters {
   std::uint64_t engagements = 0;  // ramps to the commanded reference
   std::uint64_t holds = 0;        // times the commands stopped
   std::uint64_t returns = 0;      // times the robot went back towards the safe posture
+  std::uint64_t rate_limited = 0; // ticks with at least one signal held to its max_rate
 };
 
 class SafetySupervisor {
@@ -56,6 +60,9 @@ class SafetySupervisor {
   SafetyState state_ = SafetyState::kWaiting;
   Eigen::VectorXd output_, ramp_from_, target_;  // (N)
   double ramp_start_s_ = 0.0;
+  Eigen::VectorXd previous_;  // (N) the last output
+  double previous_s_ = 0.0;
+  bool have_previous_ = false;
   SafetyCounters counters_;
 };
 
