@@ -54,6 +54,9 @@ void register_robot(CLI::App& app) {
   cmd->add_option("--key", a->node.key_file, "pre-shared key file: only packets with a valid HMAC-SHA256 count")
       ->check(CLI::ExistingFile);
   cmd->add_flag("--delayed", a->delayed, "no compensation: execute the newest received command (the baseline)");
+  cmd->add_flag("--anticipate-balance", a->node.anticipate_balance,
+                "also take the CoM, waist, torso and leg references from the prediction (by default they follow the\n"
+                "delayed command: the predicted squat of a misrecognised motion tipped the simulated robot over)");
   cmd->add_option("--backward-delay", a->backward_delay_s, "tau_b,D until the first link report [s]")
       ->check(CLI::Range(0.0, 10.0))
       ->capture_default_str();

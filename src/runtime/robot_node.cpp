@@ -127,6 +127,22 @@ struct Published {
 
 }  // namespace
 
+bool balance_signal(const std::string& name) {
+  const wbc::ColumnSignal s = wbc::column_signal(name);
+  switch (s.signal) {
+    case wbc::Signal::kComX:
+    case wbc::Signal::kComY:
+    case wbc::Signal::kComZ:
+    case wbc::Signal::kWaistZ: return true;
+    case wbc::Signal::kJoint: {
+      const std::string_view j = sim::kJointNames[static_cast<std::size_t>(s.index)];
+      return j.starts_with("torso_") || j.find("_hip_") != std::string_view::npos || j.ends_with("_knee") ||
+             j.find("_ankle_") != std::string_view::npos;
+    }
+    default: return false;
+  }
+}
+
 nlohmann::json Distribution::to_json() const {
   nlohmann::json j;
   j["count"] = samples.size();
@@ -563,6 +579,8 @@ RobotReport RobotNode::run(const std::atomic<bool>& stop_requested, const std::f
   columns_of.names = s.names;
   const wbc::ReferenceColumns columns = wbc::reference_columns(columns_of);
   const sim::JointVector home = plant.home_joint_positions_rad();
+  std::vector<bool> balance(static_cast<std::size_t>(n));
+  for (int c = 0; c < n; ++c) balance[static_cast<std::size_t>(c)] = balance_signal(s.names[static_cast<std::size_t>(c)]);
 
   SafetyConfig safety_config;
   safety_config.engage_s = cfg.engage_s;
@@ -646,6 +664,9 @@ RobotReport RobotNode::run(const std::atomic<bool>& stop_requested, const std::f
         desired = pub.future.row(std::min<long>(k - 1, pub.future.rows() - 1)).transpose();
         ++report.future_samples_used;
       }
+      if (!cfg.anticipate_balance)
+        for (int c = 0; c < n; ++c)
+          if (balance[static_cast<std::size_t>(c)]) desired(c) = pub.delayed(c);
     } else {
       desired = pub.delayed;
     }

@@ -153,3 +153,18 @@ TEST(RobotNodeLoopback, EngagesTracksHoldsAndRejectsForgeries) {
 
 }  // namespace
 }  // namespace prescient::runtime
+
+namespace prescient::runtime {
+namespace {
+
+TEST(BalanceSignal, CoMWaistTorsoAndLegsButNotHandsArmsOrHead) {
+  for (const char* n : {"com_x", "com_y", "com_z", "waist_z", "torso_pitch", "torso_yaw", "l_hip_pitch", "r_knee",
+                        "l_ankle_roll"})
+    EXPECT_TRUE(balance_signal(n)) << n;
+  for (const char* n : {"right_hand_x", "left_hand_z", "r_elbow", "l_shoulder_pitch", "neck_yaw", "r_wrist_prosup",
+                        "not_a_signal"})
+    EXPECT_FALSE(balance_signal(n)) << n;
+}
+
+}  // namespace
+}  // namespace prescient::runtime

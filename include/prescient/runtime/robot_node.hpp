@@ -44,6 +44,8 @@ struct RobotNodeConfig {
   net::Endpoint peer{net::kLoopbackAddress, kRelayRobotPort};  // where state, video and sync requests go
   std::string key_file;               // pre-shared HMAC key: packets without a valid tag are dropped (empty: none)
   bool compensate = true;             // false: the robot executes the newest received command (the baseline)
+  bool anticipate_balance = false;    // also the balance signals (CoM, waist, torso, legs) from the prediction;
+                                      // false: those follow the delayed command (see balance_signal)
   compensate::CompensatorConfig compensator;  // its backward delay is the default until a link report arrives
   std::string model_path;             // MJCF; empty: sim::default_model_path()
   double duration_s = 0.0;            // stop after this long (0: when stop is set)
@@ -89,6 +91,13 @@ struct RobotReport {
   double elapsed_s = 0.0;
   nlohmann::json to_json() const;
 };
+
+// the signals that carry the robot's balance: the CoM ground projection and height, the waist height, the torso
+// and leg joints. On our simulated robot the predicted whole-body references of a misrecognised squat (a bottle
+// reach taken for box_pick_low) tipped it over its heels in the live demo although each signal stayed in range;
+// by default these follow the operator's delayed command (demonstrated, consistent, always balanceable) and the
+// hands, arms and head are anticipated (RobotNodeConfig::anticipate_balance)
+bool balance_signal(const std::string& name);
 
 class RobotNode {
  public:
