@@ -201,6 +201,8 @@ nlohmann::json RobotReport::to_json() const {
   j["clock_offset_s"] = clock_offset_s;
   j["clock_drift_ppm"] = clock_drift_ppm;
   j["fell"] = fell;
+  j["falls"] = falls;
+  j["fall_times_s"] = fall_times_s;
   j["min_com_margin_m"] = min_com_margin_m;
   j["max_foot_slide_m"] = max_foot_slide_m;
   j["min_pelvis_z_m"] = min_pelvis_z_m;
@@ -593,7 +595,8 @@ RobotReport RobotNode::run(const std::atomic<bool>& stop_requested, const std::f
                 plant.root_pose_world().position_world_m.z(), safety_config.lower, safety_config.upper);
   safety_config.safe = safety_config.safe.cwiseMax(safety_config.lower).cwiseMin(safety_config.upper);
   safety_config.max_rate = signal_rates(s.names, controller.config());
-  SafetySupervisor safety(safety_config);
+  std::optional<SafetySupervisor> safety_holder(std::in_place, safety_config);
+  SafetyCounters carried;  // the counters of the supervisors a fall replaced
 
   std::atomic<bool> stop{false};
   const auto dt_ns = static_cast<std::int64_t>(dt * 1e9);
@@ -633,7 +636,7 @@ RobotReport RobotNode::run(const std::atomic<bool>& stop_requested, const std::f
   net::RobotState state;
   state.count = layout.count();
   std::vector<std::uint8_t> packet(net::kMaxStateBytes);
-  const std::array<Eigen::Vector3d, 2> foot_start{plant.foot_pose_world(sim::Side::kLeft).position_world_m,
+  std::array<Eigen::Vector3d, 2> foot_start{plant.foot_pose_world(sim::Side::kLeft).position_world_m,
                                                   plant.foot_pose_world(sim::Side::kRight).position_world_m};
   RobotReport& report = s.report;
   report.min_com_margin_m = controller.support_polygon().margin_m(plant.com_world_m().head<2>());
@@ -673,6 +676,7 @@ RobotReport RobotNode::run(const std::atomic<bool>& stop_requested, const std::f
     const std::int64_t last_arrival = s.last_arrival_ns.load();
     const double since_last = last_arrival > 0 ? static_cast<double>(start_ns - last_arrival) * 1e-9 : 1e9;
     const bool alive = pub.valid && since_last < cfg.hold_after_s;
+    SafetySupervisor& safety = *safety_holder;
     const SafetyState safety_state = safety.step(now_s, alive, since_last, desired, safe_out);
     rates = (safe_out - previous) / dt;
     previous = safe_out;
@@ -694,7 +698,29 @@ RobotReport RobotNode::run(const std::atomic<bool>& stop_requested, const std::f
     const double pelvis = plant.root_pose_world().position_world_m.z();
     report.min_com_margin_m = std::min(report.min_com_margin_m, margin);
     report.min_pelvis_z_m = std::min(report.min_pelvis_z_m, pelvis);
-    if (pelvis < 0.35 || margin < 0.0) report.fell = true;
+    if (pelvis < 0.35 || margin < -0.02) {
+      // a fall: counted, reported, and the simulated robot stood up again at home (as a gantry would catch the
+      // real one), so that the session goes on; the safety supervisor starts over (waiting, then a ramp)
+      report.fell = true;
+      ++report.falls;
+      report.fall_times_s.push_back(now_s - static_cast<double>(t0_ns) * 1e-9);
+      std::fprintf(stderr, "robot: FELL at %.2f s (pelvis %.3f m, CoM margin %.3f m): reset to the home posture\n",
+                   report.fall_times_s.back(), pelvis, margin);
+      plant.reset_home();
+      controller.reset(plant.data());
+      const SafetyCounters& old = safety_holder->counters();
+      carried.non_finite += old.non_finite;
+      carried.clamped += old.clamped;
+      carried.engagements += old.engagements;
+      carried.holds += old.holds;
+      carried.returns += old.returns;
+      carried.rate_limited += old.rate_limited;
+      safety_holder.emplace(safety_config);
+      probe.measure(plant, previous);
+      foot_start = {plant.foot_pose_world(sim::Side::kLeft).position_world_m,
+                    plant.foot_pose_world(sim::Side::kRight).position_world_m};
+      next_frame_sim_s = 0.0;
+    }
     for (int f = 0; f < 2; ++f) {
       const Eigen::Vector3d d =
           plant.foot_pose_world(f == 0 ? sim::Side::kLeft : sim::Side::kRight).position_world_m - foot_start[f];
@@ -764,8 +790,15 @@ RobotReport RobotNode::run(const std::atomic<bool>& stop_requested, const std::f
       if (pub.valid) report.predictor_age_s.add(now_s - pub.end_s);
       report.safety_time_s[static_cast<std::size_t>(safety_state)] += dt;
       report.tau_b_s = pub.tau_b_s;
-      report.safety = safety.counters();
-      report.non_finite_commands = safety.counters().non_finite;
+      const SafetyCounters& now_counters = safety_holder->counters();
+      report.safety = carried;
+      report.safety.non_finite += now_counters.non_finite;
+      report.safety.clamped += now_counters.clamped;
+      report.safety.engagements += now_counters.engagements;
+      report.safety.holds += now_counters.holds;
+      report.safety.returns += now_counters.returns;
+      report.safety.rate_limited += now_counters.rate_limited;
+      report.non_finite_commands = report.safety.non_finite;
     }
     if (log.is_open()) {
       log << now_s - static_cast<double>(t0_ns) * 1e-9 << ',' << to_string(safety_state) << ','

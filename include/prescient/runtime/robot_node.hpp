@@ -85,7 +85,9 @@ struct RobotReport {
   double tau_b_s = 0.0;                    // the last backward delay anticipated
   std::uint64_t tau_b_updates = 0;
   double clock_offset_s = 0.0, clock_drift_ppm = 0.0;
-  bool fell = false;
+  bool fell = false;                       // the robot fell at least once (pelvis < 0.35 m or CoM 2 cm outside)
+  std::uint64_t falls = 0;                 // each fall resets the simulated robot to its home posture
+  std::vector<double> fall_times_s;        // since the schedule started
   double min_com_margin_m = 0.0, max_foot_slide_m = 0.0, min_pelvis_z_m = 0.0;
   std::uint64_t controller_failures = 0, plant_unstable = 0, non_finite_commands = 0;
   double elapsed_s = 0.0;
