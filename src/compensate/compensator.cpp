@@ -357,6 +357,20 @@ void Compensator::update_motion(CompensatorState& s, double operator_now_s) cons
       } else if (v_obs >= 1.0 && s.rest_since_s >= 0.0 && s.newest.stamp_s - s.rest_since_s >= config_.rest_time_s) {
         s.mode = Mode::kDelayed;  // the motion ended: the delayed command has caught up with the prediction
         s.onset_from_s = s.newest.stamp_s;
+      } else if (config_.motion_end_rest_s > 0.0 && s.rest_since_s >= 0.0 &&
+                 s.newest.stamp_s - s.rest_since_s >= config_.motion_end_rest_s) {
+        // the operator has rested this long before the task's phase 1: whatever the model says, the motion is over
+        // (a short movement taken for a long task, e.g. a repositioning between tasks); back to the delayed command
+        // through the fallback's blend, so that the next onset starts a new recognition
+        s.last_prediction = s.reference;
+        for (int c = 0; c < n_signals_; ++c) {
+          const double dy = std::abs(s.last_prediction(c) - s.newest.reference[static_cast<std::size_t>(c)]) *
+                            blend_scale_(c);
+          s.blend_ticks(c) = config_.blend == BlendMode::kPaper ? dy
+                                                                : std::min(dy, config_.blend_max_s / config_.tick_s);
+        }
+        s.blend_tick = 0;
+        s.mode = Mode::kFallback;
       }
       break;
     }

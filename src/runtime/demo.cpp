@@ -292,7 +292,8 @@ int run_session(const DemoConfig& cfg, const Session& s, const fs::path& key,
   if (!cfg.video) robot.push_back("--no-render");
   std::vector<std::string> op = {"prescient", "operator", s.motions.string(), "--key-file", key.string(), "--listen",
                                  lo + port(0), "--relay", lo + port(1), "--jitter-buffer-s", fmt(s.link.jitter_buffer_s),
-                                 "--backward-delay-s", fmt(s.link.tau_b_s), "--out", s.dir.string()};
+                                 "--backward-delay-s", fmt(s.link.tau_b_s), "--rest-before-s", "3", "--out",
+                                 s.dir.string()};
   if (s.max_motions > 0) op.insert(op.end(), {"--max-motions", std::to_string(s.max_motions)});
   if (cfg.video) op.insert(op.end(), {"--video-out", (s.dir / "operator_view.webm").string()});
 
@@ -328,13 +329,16 @@ int run_session(const DemoConfig& cfg, const Session& s, const fs::path& key,
   return code;
 }
 
-// the expected duration of a schedule (the operator's defaults: lead 3, per motion 1.5 + 1.5 + T + 1.5, tail 3)
+// the expected duration of a schedule (lead 3, per motion reposition 1.5 + rest 3 + T + rest 1.5, tail 3). The
+// rest before a motion is 3 s, not the operator's default 1.5: the compensator takes 2 s of rest to end a motion
+// before its phase 1 (CompensatorConfig::motion_end_rest_s), and a repositioning between tasks must be over before
+// the next motion's onset, as each motion of the offline replay starts from rest
 double expected_duration(const std::vector<core::Motion>& motions, int max_motions) {
   double t = 3.0 + 3.0;
   int k = 0;
   for (const core::Motion& m : motions) {
     if (max_motions > 0 && k++ >= max_motions) break;
-    t += 4.5 + m.trajectory.duration_s();
+    t += 6.0 + m.trajectory.duration_s();
   }
   return t;
 }
@@ -530,7 +534,7 @@ std::string html_report(const nlohmann::json& summary) {
 
   h << "<h2>The robot's 100 Hz loop and the link, per session</h2>\n<table><tr><th>session</th><th>ticks</th>"
        "<th>deadline misses</th><th>rate</th><th>&lt; 0.1 %</th><th>tick work p99 [ms]</th><th>tick start late p99 [ms]</th>"
-       "<th>predictor step p99 [ms]</th><th>frames rendered</th><th>render p50 [ms]</th><th>fell</th></tr>\n";
+       "<th>predictor step p99 [ms]</th><th>frames rendered</th><th>render p50 [ms]</th><th>falls</th></tr>\n";
   auto robot_row = [&](const std::string& name, const nlohmann::json& r) {
     if (!r.is_object()) return;
     const double rate = num_of(r, "deadline_miss_rate");
@@ -539,7 +543,9 @@ std::string html_report(const nlohmann::json& summary) {
       << "</td><td>" << fixed(100.0 * rate, 3) << " %</td><td>" << check(rate < 0.001) << "</td><td>"
       << fixed(p("tick_work_s", "p99"), 2) << "</td><td>" << fixed(p("tick_late_s", "p99"), 2) << "</td><td>"
       << fixed(p("predictor_step_s", "p99"), 2) << "</td><td>" << r.value("frames_rendered", 0) << "</td><td>"
-      << fixed(p("render_s", "p50"), 1) << "</td><td>" << (r.value("fell", false) ? "FELL" : "no") << "</td></tr>\n";
+      << fixed(p("render_s", "p50"), 1) << "</td><td>"
+      << (r.value("falls", 0) > 0 ? "fell " + std::to_string(r.value("falls", 0)) + "x (reset to home)" : std::string("no"))
+      << "</td></tr>\n";
   };
   for (const nlohmann::json& d : summary["datasets"])
     for (const char* cond : {"compensated", "delayed"})

@@ -73,6 +73,7 @@ struct CompensatorConfig {
                                         // must not look like a divergence)
   double rest_speed = 0.05;             // hand speed [m/s] below which the operator is at rest
   double rest_time_s = 0.3;             // rest this long after phase 1 ends the motion
+  double motion_end_rest_s = 2.0;       // rest this long ends it before phase 1 too (0: only after phase 1)
   double max_future_s = 0.05;           // a stamp later than the robot clock by more than this is a clock error
   double max_delay_s = 30.0;            // packets older than this are dropped as absurd
   int delay_window = 64;                // packets in the running median of tau_f
