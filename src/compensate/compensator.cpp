@@ -247,6 +247,17 @@ bool Compensator::diverging(CompensatorState& s) const {
   return true;
 }
 
+void Compensator::start_blend_back(CompensatorState& s) const {
+  // S29: from the reference sent last back to the delayed command, over Delta y ticks (bounded like S28's blend)
+  s.last_prediction = s.reference;
+  for (int c = 0; c < n_signals_; ++c) {
+    const double dy = std::abs(s.last_prediction(c) - s.newest.reference[static_cast<std::size_t>(c)]) * blend_scale_(c);
+    s.blend_ticks(c) = config_.blend == BlendMode::kPaper ? dy : std::min(dy, config_.blend_max_s / config_.tick_s);
+  }
+  s.blend_tick = 0;
+  s.mode = Mode::kFallback;
+}
+
 void Compensator::start_transition(CompensatorState& s, double operator_now_s) const {
   s.phase = 0.0;
   s.next_refine_s = operator_now_s + config_.refine_period_s;
@@ -342,15 +353,7 @@ void Compensator::update_motion(CompensatorState& s, double operator_now_s) cons
         s.diverging_since_s = -1.0;
       }
       if (s.diverging_since_s >= 0.0 && s.newest.stamp_s - s.diverging_since_s >= config_.divergence_time_s) {
-        s.last_prediction = s.reference;
-        for (int c = 0; c < n_signals_; ++c) {
-          const double dy = std::abs(s.last_prediction(c) - s.newest.reference[static_cast<std::size_t>(c)]) *
-                            blend_scale_(c);
-          s.blend_ticks(c) = config_.blend == BlendMode::kPaper ? dy
-                                                                : std::min(dy, config_.blend_max_s / config_.tick_s);
-        }
-        s.blend_tick = 0;
-        s.mode = Mode::kFallback;
+        start_blend_back(s);
         s.diverged[static_cast<std::size_t>(s.task)] = 1;
         s.next_recognition_s = operator_now_s;
         ++s.fallbacks;
@@ -362,15 +365,7 @@ void Compensator::update_motion(CompensatorState& s, double operator_now_s) cons
         // the operator has rested this long before the task's phase 1: whatever the model says, the motion is over
         // (a short movement taken for a long task, e.g. a repositioning between tasks); back to the delayed command
         // through the fallback's blend, so that the next onset starts a new recognition
-        s.last_prediction = s.reference;
-        for (int c = 0; c < n_signals_; ++c) {
-          const double dy = std::abs(s.last_prediction(c) - s.newest.reference[static_cast<std::size_t>(c)]) *
-                            blend_scale_(c);
-          s.blend_ticks(c) = config_.blend == BlendMode::kPaper ? dy
-                                                                : std::min(dy, config_.blend_max_s / config_.tick_s);
-        }
-        s.blend_tick = 0;
-        s.mode = Mode::kFallback;
+        start_blend_back(s);
       }
       break;
     }

@@ -202,6 +202,7 @@ class Compensator {
   void update_motion(CompensatorState& s, double operator_now_s) const;
   void recognise_and_condition(CompensatorState& s) const;
   void start_transition(CompensatorState& s, double operator_now_s) const;
+  void start_blend_back(CompensatorState& s) const;  // S29's blend to the delayed command (kFallback)
   double target_phase(const CompensatorState& s, double operator_time_s) const;
   void predict_at(const CompensatorState& s, double phase, Eigen::Ref<Eigen::VectorXd> out,
                   Eigen::Ref<Eigen::VectorXd> phi) const;
