@@ -56,6 +56,18 @@ V capped(const V& v, double max_norm) {
   return norm > max_norm ? V(v * (max_norm / norm)) : v;
 }
 
+// a task's velocity target v* = feed-forward + k e, shaped so that the task can stop within its acceleration cap:
+// the feedback's norm at most sqrt(2 a |e|), then v* capped at max_speed, then its change from the last tick's
+// target (previous) at most a dt. a <= 0 leaves out both acceleration steps.
+template <class V>
+V shaped_rate(const V& feedforward, const V& error, double k, double max_speed, double a, double dt, const V& previous) {
+  V feedback = k * error;
+  if (a > 0.0) feedback = capped(feedback, std::sqrt(2.0 * a * error.norm()));
+  V rate = capped(V(feedforward + feedback), max_speed);
+  if (a > 0.0) rate = previous + capped(V(rate - previous), a * dt);
+  return rate;
+}
+
 }  // namespace
 
 sim::JointVector ControllerConfig::default_velocity_limits() {
@@ -122,6 +134,7 @@ struct WholeBodyController::Impl {
   std::array<Eigen::Matrix3d, 2> sole_target_rotation;
   Eigen::Matrix3d root_target_rotation = Eigen::Matrix3d::Identity();
   Eigen::Vector2d com_rate = Eigen::Vector2d::Zero();  // the CoM velocity target of the last solved tick
+  std::array<Eigen::Vector3d, 2> hand_rate{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};  // left, right: likewise
 
   ~Impl() {
     if (data != nullptr) mj_deleteData(data);
@@ -233,6 +246,7 @@ void WholeBodyController::reset(const mjData& plant_data) {
   support_.max_xy_m = hi;
   for (int i = 0; i < sim::kJointCount; ++i) q_command_rad_(i) = s.q(i);
   s.com_rate.setZero();
+  for (Eigen::Vector3d& r : s.hand_rate) r.setZero();
   counters_ = ControllerCounters{};
   reset_warm_start(workspace_);
 }
@@ -285,11 +299,12 @@ ControlStatus WholeBodyController::step(const ControlReference& ref) {
   // hands
   const std::array<const Eigen::Vector3d*, 2> hand_ref = {&ref.left_hand_m, &ref.right_hand_m};
   const std::array<const Eigen::Vector3d*, 2> hand_ref_rate = {&ref.left_hand_m_s, &ref.right_hand_m_s};
+  std::array<Eigen::Vector3d, 2> hand_rate;
   for (int h = 0; h < 2; ++h) {
     mj_jacSite(&m, s.data, s.jac_p.data(), nullptr, s.hand_site[h]);
-    const Eigen::Vector3d v =
-        capped(Eigen::Vector3d(*hand_ref_rate[h] + k * (*hand_ref[h] - s.site_m(s.hand_site[h]))), config_.max_hand_speed_m_s);
-    add_task(s.jac_p, v, config_.w_hands);
+    hand_rate[h] = shaped_rate(*hand_ref_rate[h], Eigen::Vector3d(*hand_ref[h] - s.site_m(s.hand_site[h])), k,
+                               config_.max_hand_speed_m_s, config_.max_hand_acceleration_m_s2, dt, s.hand_rate[h]);
+    add_task(s.jac_p, hand_rate[h], config_.w_hands);
   }
   // waist height and pelvis orientation
   mj_jacBody(&m, s.data, s.jac_p.data(), s.jac_r.data(), s.root_body);
@@ -375,8 +390,10 @@ ControlStatus WholeBodyController::step(const ControlReference& ref) {
 
   const QpStatus status = solve_qp(p, config_.qp, workspace_, result_);
   s.com_rate = com_rate;
+  s.hand_rate = hand_rate;
   if (status != QpStatus::kOptimal) {
-    s.com_rate.setZero();  // the command is held: the CoM stops
+    s.com_rate.setZero();  // the command is held: the CoM and the hands stop
+    for (Eigen::Vector3d& r : s.hand_rate) r.setZero();
     ++counters_.qp_failures;
     counters_.last_qp_failure = status;
     return ControlStatus::kQpFailed;

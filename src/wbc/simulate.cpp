@@ -91,6 +91,7 @@ SimulationReport simulate(const core::Trajectory& reference_in, sim::Plant& plan
     const int a = std::max(0, i - w), b = std::min(n - 1, i + w);
     rates.row(i) = (ref.values.row(b) - ref.values.row(a)) / (ref.time_s(b) - ref.time_s(a));
   }
+  if (!options.feed_forward) rates.setZero();
 
   // the output columns: the reference's known ones, the joints it lacks, the diagnostics
   std::vector<ColumnSignal> out_signals;

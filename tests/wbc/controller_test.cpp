@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <limits>
 
 #include "prescient/sim/plant.hpp"
@@ -103,12 +104,14 @@ TEST(WholeBodyController, TracksARightHandStepWithin5mmWithoutArmPostures) {
   EXPECT_LT(e.sole_m, 1e-5);
 }
 
-TEST(WholeBodyController, HandStepAgainstHomeArmPosturesStopsWithin2_5cm) {
+TEST(WholeBodyController, HandStepAgainstHomeArmPosturesStopsWithin2_7cm) {
   // S1's weights: the elbow and wrist postures held at home (w = 0.11) trade against the hand (w = 1); with postures
-  // retargeted from the same operator the two agree, here they do not and the hand stops short
+  // retargeted from the same operator the two agree, here they do not and the hand stops short (under 2.5 cm without the
+  // hands' acceleration shaping, 2.56 cm with it: above 2a/k² = 2 cm of error the shaping pulls less than k e)
   const StepErrors e = right_hand_step(ControllerConfig{});
-  EXPECT_LT(e.model_m, 0.025);
-  EXPECT_LT(e.robot_m, 0.025);
+  std::printf("hand step against home arm postures: model %.2f cm, robot %.2f cm\n", 100 * e.model_m, 100 * e.robot_m);
+  EXPECT_LT(e.model_m, 0.027);
+  EXPECT_LT(e.robot_m, 0.027);
   EXPECT_GT(e.moved_m, 0.075);
   EXPECT_LT(e.sole_m, 1e-5);
 }

@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <limits>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "prescient/core/csv.hpp"
@@ -199,6 +200,39 @@ TEST(Simulate, CompensatorSquatReferencesStand) {
   EXPECT_LT(r.left_hand_rms_m, 0.04);
   EXPECT_EQ(r.counters.qp_failures, 0);
   EXPECT_EQ(r.plant_unstable_steps, 0);
+}
+
+// the references of two live demo runs in which the robot fell (9.3 s of the full demo's robot log,
+// box_place_container/2, tests/data/ref_hand_dip.csv; 6.3 s of a quick demo's, box_place_hands/1,
+// ref_hand_dip2.csv): a pick predicted for a motion that is not one drops both compensated hands 17 cm and brings
+// them back within 0.8 s while the waist, torso and CoM follow the delayed command. Played as the live robot plays
+// its stream (no feed-forward), the robot stands; with S1's waist weight (0.65 instead of our 1.3) the hands drag
+// the pelvis down and up and the robot falls on ref_hand_dip2.csv, even with the hands' acceleration cap
+TEST(Simulate, DroppedPredictionHandDipsStand) {
+  for (const char* file : {"tests/data/ref_hand_dip.csv", "tests/data/ref_hand_dip2.csv"}) {
+    const core::Trajectory reference = core::read_csv(std::filesystem::path(PRESCIENT_SOURCE_DIR) / file);
+    sim::Plant plant;
+    SimulationOptions options;
+    options.feed_forward = false;
+    WholeBodyController controller(plant.model(), untimed());
+    const SimulationReport r = simulate(reference, plant, controller, options);
+    std::printf("%s: hands RMS r %.2f l %.2f cm, CoM margin min %.1f mm, feet slide %.3f mm\n", file,
+                100 * r.right_hand_rms_m, 100 * r.left_hand_rms_m, 1e3 * r.min_com_margin_m, 1e3 * r.max_foot_slide_m);
+    EXPECT_FALSE(r.fell) << file;
+    EXPECT_GE(r.min_com_margin_m, 0.03) << file;
+    EXPECT_LT(r.max_foot_slide_m, 2e-3) << file;
+    EXPECT_LT(r.right_hand_rms_m, 0.04) << file;
+    EXPECT_EQ(r.counters.qp_failures, 0) << file;
+
+    ControllerConfig paper_waist = untimed();
+    paper_waist.w_waist_height = 0.65;
+    WholeBodyController controller_paper(plant.model(), paper_waist);
+    const bool fell_paper_waist = simulate(reference, plant, controller_paper, options).fell;
+    std::printf("  with S1's waist weight 0.65: %s\n", fell_paper_waist ? "falls" : "stands");
+    if (std::string_view(file).ends_with("dip2.csv")) {
+      EXPECT_TRUE(fell_paper_waist);
+    }
+  }
 }
 
 }  // namespace

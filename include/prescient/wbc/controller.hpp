@@ -4,7 +4,7 @@
 // in the world frame and angular velocity in the pelvis frame, then the 32 joints). Per tick, with e = reference -
 // current and the feedback rate k = config.task_gain_per_s, every task asks for v* = v_ref + k e:
 //   cost     Σ w_i |J_i q̇ - v*_i|² + Σ w_j (q̇_j - q̇*_j)² + ε |q̇|²
-//            hands (w = 1), waist height (0.65), head posture (neck, 1), torso posture (0.72), elbow and wrist
+//            hands (w = 1), waist height (S1: 0.65; ours 1.3, see w_waist_height), head posture (neck, 1), torso posture (0.72), elbow and wrist
 //            postures (shoulder yaw, elbow, the three wrist joints, 0.11) as S1; ours: the pelvis orientation (a
 //            small weight, so the legs squat under an upright pelvis rather than tilt it)
 //   equality the CoM ground projection's velocity (S1's CoM x position; ours: the y too, its reference clamped
@@ -45,10 +45,15 @@ struct ControllerConfig {
   double period_s = 0.01;  // the control period: 100 Hz (paper, Supplementary I-B)
   // the weights of S1 (Supplementary I-B)
   double w_hands = 1.0;
-  double w_waist_height = 0.65;
+  double w_waist_height = 1.3;  // S1's 0.65, doubled: see below
   double w_head = 1.0;
   double w_torso = 0.72;
   double w_arms = 0.11;
+  // The waist at 0.65 let the hands (w = 1) drag the pelvis: a compensated pick predicted for a motion that was not
+  // one (both hands 17 cm down and back up within 0.8 s while the waist reference, the delayed command, stayed up)
+  // pulled the pelvis 7 cm down and up again in 0.6 s and the robot fell over its heels (a live quick demo,
+  // tests/data/ref_hand_dip2.csv). At 1.3 it stands; the 41 generated motions' right-hand RMS is unchanged
+  // (1.12 -> 1.10 cm with the hand acceleration cap), PutasideBox's 2.86 -> 3.05 cm (`prescient sim --all`)
   // ours (not in the paper's list): the pelvis orientation
   double w_waist_orientation = 0.1;
   double regularisation = 1e-4;  // ε, makes H positive definite (the C q̇ of S1 is zero)
@@ -72,6 +77,14 @@ struct ControllerConfig {
   // a dt per tick. Alone it does not keep ref_fall.csv standing (fell at 0.3, 0.5 and 1.0 with the 0.15 m/s cap);
   // with the 0.06 m/s cap it halves the rocking (worst foot slide 2.1 -> 1.7 mm there)
   double max_com_acceleration_m_s2 = 0.5;
+  // caps the change of the hands' velocity targets [m/s²] the same way (0: off). A compensated reference whose
+  // prediction is dropped (a misrecognised pick: both hands 17 cm down and back up in 0.8 s) dipped the body so fast
+  // that the position-servoed legs fell behind and the robot tipped over its toes (tests/data/ref_hand_dip.csv, with
+  // S1's waist weight: falls without the cap, stands at 1, 2 and 4 m/s²). With the waist at 1.3 the cap keeps the
+  // feet from creeping: 220 s of the full demo's delayed references (its log's ref_* columns, `prescient sim
+  // --no-feed-forward`) slide a foot 8.5 mm without it, 1.9 mm with it. It costs right-hand RMS on the shipped
+  // motions (`prescient sim --all`): generated 1.09 -> 1.10 cm, PutasideBox 2.76 -> 3.05 cm
+  double max_hand_acceleration_m_s2 = 4.0;
   double joint_limit_margin_rad = 0.005;
   // the knees stay bent at least this much (knee flexion is negative: the knees' upper bound becomes -this). A
   // stretched knee is the legs' singularity: there the pelvis height barely depends on the knee, so the IK drives

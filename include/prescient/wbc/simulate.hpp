@@ -55,6 +55,8 @@ struct SimulationOptions {
   double lead_in_s = 1.0;  // then the reference moves smoothly from home to the reference's first sample
   double hold_s = 0.5;     // after the last sample the reference holds it
   int rate_window_ticks = 1;  // the feed-forward rates: central differences over +-this many 10 ms ticks
+  bool feed_forward = true;   // false: no rate is fed forward, as the live robot does (runtime::RobotNode: the
+                              // stream it receives is a staircase)
   bool gravity_compensation = true;  // UpperBodyGravityCompensation on the plant
   double frame_rate_hz = 30.0;  // how often on_frame is called (simulated time)
   // called after every controller tick with its problem and result (e.g. to dump the QPs)
