@@ -752,6 +752,11 @@ nlohmann::json run_demo(const DemoConfig& cfg_in, const std::function<void(const
       dj["sessions"][cond]["robot"] = read_json(dir / cond / "robot_report.json");
       dj["sessions"][cond]["relay"] = read_json(dir / cond / "relay_report.json");
       dj["sessions"][cond]["operator"] = read_json(dir / cond / "operator_summary.json");
+      // the video's own stage: each frame from the robot's physics step to the operator's display
+      const nlohmann::json view = read_json(dir / cond / "operator_view.json");
+      nlohmann::json& op = dj["sessions"][cond]["operator"];
+      if (op.is_object() && op.contains("latency_s") && view.is_object() && view.contains("capture_to_shown_s"))
+        op["latency_s"]["video_frame_capture_to_shown"] = view["capture_to_shown_s"];
     }
     // Fig. 6 style: the motion with the median after-transition error
     int example = 0;

@@ -30,6 +30,7 @@
 #include "prescient/net/hmac.hpp"
 #include "prescient/net/jitter_buffer.hpp"
 #include "prescient/retarget/retarget.hpp"
+#include "prescient/runtime/latency_series.hpp"
 
 namespace prescient::runtime {
 
@@ -273,34 +274,6 @@ class CommandSlot {
   std::array<std::atomic<double>, net::kMaxCommandValues> values_{};
 };
 
-// a series of latencies [s], summarised at the end (receive thread: may allocate)
-struct Series {
-  std::vector<double> values;
-  void add(double v) {
-    if (std::isfinite(v)) values.push_back(v);
-  }
-  nlohmann::json summary() const {
-    nlohmann::json j;
-    j["count"] = values.size();
-    if (values.empty()) return j;
-    std::vector<double> v = values;
-    std::sort(v.begin(), v.end());
-    double mean = 0.0;
-    for (double x : v) mean += x;
-    mean /= static_cast<double>(v.size());
-    double var = 0.0;
-    for (double x : v) var += (x - mean) * (x - mean);
-    const auto q = [&](double p) { return v[static_cast<std::size_t>(std::lround(p * static_cast<double>(v.size() - 1)))]; };
-    j["mean"] = mean;
-    j["std"] = v.size() > 1 ? std::sqrt(var / static_cast<double>(v.size() - 1)) : 0.0;
-    j["min"] = v.front();
-    j["p50"] = q(0.5);
-    j["p95"] = q(0.95);
-    j["max"] = v.back();
-    return j;
-  }
-};
-
 nlohmann::json running_summary(const net::RunningStats& s) {
   return {{"count", s.count}, {"mean", s.mean}, {"std", s.std()}, {"min", s.min}, {"max", s.max}};
 }
@@ -329,6 +302,7 @@ struct OperatorNode::Impl {
   OperatorConfig config;
   Schedule schedule;
   VideoSink* video = nullptr;
+  double newest_frame_id = -1.0;  // the newest camera frame id seen in a state (receive thread)
   net::SteadyClock clock;
   net::UdpSocket socket;
   std::optional<net::HmacKey> send_key, recv_key;
@@ -384,9 +358,9 @@ struct OperatorNode::Impl {
   net::LinkReport last_report;
   CommandSlot::Snapshot snapshot;
   OperatorLog log;
-  Series transit, hold, playout_late, round_trip, forward_transit, robot_command_to_state;
-  std::array<Series, kRobotStages> robot_stage;
-  Series robot_tick_late;
+  LatencySeries transit, hold, playout_late, round_trip, forward_transit, robot_command_to_state;
+  std::array<LatencySeries, kRobotStages> robot_stage;
+  LatencySeries robot_tick_late;
 
   static std::optional<net::HmacKey> make_key(const std::vector<std::uint8_t>& key) {
     if (key.empty()) return std::nullopt;
@@ -615,6 +589,11 @@ struct OperatorNode::Impl {
     if (sync.estimator().size() < config.sync_min_samples) {
       ++before_sync;
       return;
+    }
+    const double frame_id = state.state[static_cast<std::size_t>(layout.meta() + kMetaFrameId)];
+    if (video != nullptr && frame_id > newest_frame_id) {
+      newest_frame_id = frame_id;
+      video->on_frame_captured(static_cast<std::uint64_t>(frame_id), sync.mapping().to_local(state.robot_stamp_ns));
     }
     std::memcpy(state_bytes.data(), &state, sizeof(net::RobotState));
     jitter.push(state.sequence, state.robot_stamp_ns, arrival, sync.mapping(), state_bytes);
@@ -904,16 +883,16 @@ nlohmann::json OperatorNode::summary() const {
   j["video"] = {{"rtp_datagrams", m.rtp_datagrams}, {"rtp_bytes", m.rtp_bytes}, {"decoder", m.video != nullptr}};
   nlohmann::json lat;
   lat["capture_to_send"] = running_summary(m.capture_to_send_s);
-  lat["forward_transit"] = m.forward_transit.summary();
-  lat["robot_command_receive_to_state"] = m.robot_command_to_state.summary();
+  lat["forward_transit"] = m.forward_transit.to_json();
+  lat["robot_command_receive_to_state"] = m.robot_command_to_state.to_json();
   const char* stages[kRobotStages] = {"robot_compensator_start_rel_state", "robot_compensator_end_rel_state",
                                       "robot_controller_end_rel_state", "robot_physics_end_rel_state"};
-  for (int k = 0; k < kRobotStages; ++k) lat[stages[k]] = m.robot_stage[static_cast<std::size_t>(k)].summary();
-  lat["robot_tick_late"] = m.robot_tick_late.summary();
-  lat["state_transit"] = m.transit.summary();
-  lat["jitter_buffer_hold"] = m.hold.summary();
-  lat["playout_late"] = m.playout_late.summary();
-  lat["round_trip_command_to_playout"] = m.round_trip.summary();
+  for (int k = 0; k < kRobotStages; ++k) lat[stages[k]] = m.robot_stage[static_cast<std::size_t>(k)].to_json();
+  lat["robot_tick_late"] = m.robot_tick_late.to_json();
+  lat["state_transit"] = m.transit.to_json();
+  lat["jitter_buffer_hold"] = m.hold.to_json();
+  lat["playout_late"] = m.playout_late.to_json();
+  lat["round_trip_command_to_playout"] = m.round_trip.to_json();
   j["latency_s"] = lat;
   nlohmann::json motions = nlohmann::json::array();
   const double dt = 1.0 / m.config.rate_hz;

@@ -2,14 +2,18 @@
 #include "prescient/runtime/operator_view.hpp"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <limits>
 #include <mutex>
 #include <stdexcept>
 #include <thread>
+#include <utility>
 
+#include "prescient/runtime/latency_series.hpp"
 #include "prescient/video/decoder.hpp"
 #include "prescient/video/file_writer.hpp"
 #include "prescient/video/frame.hpp"
@@ -101,6 +105,11 @@ struct OperatorView::Impl {
   std::uint64_t shown = 0, ids_read = 0, ids_missing = 0, write_errors = 0;
   std::int64_t last_id = -1;
   std::string error;
+  // the capture stamps of recent frames by id (receive thread writes, view thread reads): a ring, id % size
+  static constexpr std::size_t kStamps = 1024;
+  mutable std::mutex stamps_mutex;
+  std::array<std::pair<std::uint64_t, std::int64_t>, kStamps> stamps{};
+  LatencySeries capture_to_shown;  // under stats_mutex
 
   Impl(const OperatorViewConfig& c, std::vector<std::string> n, std::function<int(std::span<double>)> cur)
       : config(c),
@@ -110,7 +119,7 @@ struct OperatorView::Impl {
         writer(c.video_path, c.pose_width_px + c.camera_width_px, c.camera_height_px, c.fps),
         frames(c.frames_csv) {
     if (!frames) throw std::runtime_error("cannot write " + c.frames_csv);
-    frames << "shown_ns,frame_id\n";
+    frames << "shown_ns,frame_id,capture_to_shown_s\n";
     thread = std::thread([this] { loop(); });
   }
 
@@ -141,8 +150,17 @@ struct OperatorView::Impl {
         ++write_errors;
         error = e.what();
       }
-      frames << shown_ns << ',' << (id ? static_cast<std::int64_t>(*id) : -1) << '\n';
+      double latency_s = std::numeric_limits<double>::quiet_NaN();
+      if (id) {
+        std::lock_guard lock(stamps_mutex);
+        const auto& [stamped_id, captured_ns] = stamps[static_cast<std::size_t>(*id % kStamps)];
+        if (stamped_id == *id && captured_ns != 0) latency_s = static_cast<double>(shown_ns - captured_ns) * 1e-9;
+      }
+      frames << shown_ns << ',' << (id ? static_cast<std::int64_t>(*id) : -1) << ',';
+      if (std::isfinite(latency_s)) frames << latency_s;
+      frames << '\n';
       std::lock_guard lock(stats_mutex);
+      capture_to_shown.add(latency_s);
       ++shown;
       if (id) {
         ++ids_read;
@@ -169,6 +187,11 @@ void OperatorView::on_rtp(std::span<const std::uint8_t> datagram, std::int64_t) 
 
 bool OperatorView::take_keyframe_request() { return impl_->decoder.take_keyframe_request(); }
 
+void OperatorView::on_frame_captured(std::uint64_t frame_id, std::int64_t captured_ns) {
+  std::lock_guard lock(impl_->stamps_mutex);
+  impl_->stamps[static_cast<std::size_t>(frame_id % Impl::kStamps)] = {frame_id, captured_ns};
+}
+
 void OperatorView::finish() {
   Impl& m = *impl_;
   if (m.finished) return;
@@ -187,6 +210,7 @@ nlohmann::json OperatorView::summary() const {
           {"ids_read", m.ids_read},
           {"ids_unreadable", m.ids_missing},
           {"last_id", m.last_id},
+          {"capture_to_shown_s", m.capture_to_shown.to_json()},
           {"write_errors", m.write_errors},
           {"error", m.error},
           {"decoder",

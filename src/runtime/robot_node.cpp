@@ -43,13 +43,6 @@ void sleep_until_ns(std::int64_t t_ns) {
   }
 }
 
-double percentile(std::vector<double> v, double p) {
-  if (v.empty()) return kNan;
-  const auto k = static_cast<std::size_t>(std::clamp(p, 0.0, 1.0) * static_cast<double>(v.size() - 1) + 0.5);
-  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k), v.end());
-  return v[k];
-}
-
 // the per-signal bounds the safety supervisor clamps into: the robot's reach, its squat range, the support
 // polygon for the CoM ground projection, the joint limits
 void signal_bounds(const std::vector<std::string>& names, const sim::Plant& plant, const wbc::SupportPolygon& support,
@@ -141,20 +134,6 @@ bool balance_signal(const std::string& name) {
     }
     default: return false;
   }
-}
-
-nlohmann::json Distribution::to_json() const {
-  nlohmann::json j;
-  j["count"] = samples.size();
-  if (samples.empty()) return j;
-  double sum = 0.0;
-  for (double x : samples) sum += x;
-  j["mean"] = sum / static_cast<double>(samples.size());
-  j["p50"] = percentile(samples, 0.5);
-  j["p90"] = percentile(samples, 0.9);
-  j["p99"] = percentile(samples, 0.99);
-  j["max"] = *std::max_element(samples.begin(), samples.end());
-  return j;
 }
 
 nlohmann::json RobotReport::to_json() const {
@@ -630,8 +609,8 @@ RobotReport RobotNode::run(const std::atomic<bool>& stop_requested, const std::f
   pub.reference.setZero(n);
   pub.delayed.setZero(n);
   pub.future.setZero(s.compensator.config().future_samples, n);
-  Eigen::VectorXd desired(n), safe_out(n), previous(n), rates(n), actual(n);
-  probe.measure(plant, previous);
+  Eigen::VectorXd desired(n), safe_out(n), actual(n);
+  const Eigen::RowVectorXd zero_rates = Eigen::RowVectorXd::Zero(n);
   wbc::ControlReference target = controller.hold_reference();
   net::RobotState state;
   state.count = layout.count();
@@ -678,10 +657,13 @@ RobotReport RobotNode::run(const std::atomic<bool>& stop_requested, const std::f
     const bool alive = pub.valid && since_last < cfg.hold_after_s;
     SafetySupervisor& safety = *safety_holder;
     const SafetyState safety_state = safety.step(now_s, alive, since_last, desired, safe_out);
-    rates = (safe_out - previous) / dt;
-    previous = safe_out;
-    wbc::reference_from_row(columns, Eigen::Map<const Eigen::RowVectorXd>(safe_out.data(), n),
-                            Eigen::Map<const Eigen::RowVectorXd>(rates.data(), n), home, target);
+    // no rate is fed forward: the stream is a staircase (under 100 ms of jitter the newest command advances by
+    // several samples at once, and 90 % of the delayed reference's ticks do not change), and its one-tick
+    // differences drove the hands at several times their speed for a tick, then at none: the feet slid 14 cm over
+    // the full demo's delayed session and the robot fell. Without it (wbc::SimulationOptions::feed_forward = false)
+    // the same 220 s of references stand with 2 mm of slide; the feedback alone costs 0.03 cm of hand RMS on the
+    // shipped motions (`prescient sim --all`)
+    wbc::reference_from_row(columns, Eigen::Map<const Eigen::RowVectorXd>(safe_out.data(), n), zero_rates, home, target);
     const wbc::ControlStatus status = controller.step(target);
     if (status != wbc::ControlStatus::kOk) ++report.controller_failures;
     plant.set_joint_targets_rad(controller.joint_command_rad());
@@ -716,7 +698,6 @@ RobotReport RobotNode::run(const std::atomic<bool>& stop_requested, const std::f
       carried.returns += old.returns;
       carried.rate_limited += old.rate_limited;
       safety_holder.emplace(safety_config);
-      probe.measure(plant, previous);
       foot_start = {plant.foot_pose_world(sim::Side::kLeft).position_world_m,
                     plant.foot_pose_world(sim::Side::kRight).position_world_m};
       next_frame_sim_s = 0.0;

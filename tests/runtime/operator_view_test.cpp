@@ -54,6 +54,11 @@ TEST(OperatorView, RecordsEveryDecodedFrameWithItsId) {
     for (int k = 1; k <= 45; ++k) {
       for (std::size_t i = 0; i < rgb.size(); ++i) rgb[i] = static_cast<std::uint8_t>((i / 3 + 7 * static_cast<std::size_t>(k)) % 200);
       video::stamp_frame_id(rgb, ec.width_px, ec.height_px, static_cast<std::uint64_t>(k));
+      // the capture stamps of the odd frames only (as states that were lost would leave some frames without one)
+      if (k % 2 == 1)
+        view.on_frame_captured(static_cast<std::uint64_t>(k), std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                                                  std::chrono::steady_clock::now().time_since_epoch())
+                                                                  .count());
       encoder.push(rgb, k * 33'333'333LL);
       encoder.drain([&](std::span<const std::uint8_t> p) { view.on_rtp(p, 0); });
       std::this_thread::sleep_for(std::chrono::milliseconds(33));
@@ -68,6 +73,12 @@ TEST(OperatorView, RecordsEveryDecodedFrameWithItsId) {
     EXPECT_EQ(s["ids_read"].get<int>(), s["frames_shown"].get<int>());
     EXPECT_EQ(s["last_id"].get<int>(), 45);
     EXPECT_EQ(s["write_errors"].get<int>(), 0);
+    // every odd frame shown has its latency from capture to display: encode + decode + a 20 ms jitter buffer
+    const nlohmann::json& lat = s["capture_to_shown_s"];
+    EXPECT_GE(lat["count"].get<int>(), 21);
+    EXPECT_LE(lat["count"].get<int>(), 23);
+    EXPECT_GT(lat["min"].get<double>(), 0.0);
+    EXPECT_LT(lat["p50"].get<double>(), 1.0);
   }
   EXPECT_GE(calls, 43);
   std::ifstream f(cfg.video_path, std::ios::binary);
@@ -82,7 +93,10 @@ TEST(OperatorView, RecordsEveryDecodedFrameWithItsId) {
   bool increasing = true;
   while (std::getline(frames, line)) {
     if (++rows == 0) continue;
-    const int id = std::stoi(line.substr(line.find(',') + 1));
+    const std::size_t comma = line.find(',');
+    const int id = std::stoi(line.substr(comma + 1));
+    const bool has_latency = line.find(',', comma + 1) + 1 < line.size();
+    EXPECT_EQ(has_latency, id % 2 == 1) << line;
     increasing = increasing && id > previous;
     previous = id;
   }

@@ -106,6 +106,9 @@ class VideoSink {
   virtual void on_rtp(std::span<const std::uint8_t> datagram, std::int64_t arrival_ns) = 0;
   // true when the robot should send a keyframe now (the receive thread then sends a PKEY request to it)
   virtual bool take_keyframe_request() { return false; }
+  // the robot took camera frame frame_id at captured_ns (its physics stamp, mapped to the operator's steady clock by
+  // the clock sync): called from the receive thread with the first state that carries a new frame id
+  virtual void on_frame_captured(std::uint64_t /*frame_id*/, std::int64_t /*captured_ns*/) {}
 };
 
 // the live input: an Xsens MVN network stream, retargeted frame by frame

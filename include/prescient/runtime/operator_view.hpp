@@ -23,7 +23,8 @@ namespace prescient::runtime {
 
 struct OperatorViewConfig {
   std::string video_path;     // the WebM file
-  std::string frames_csv;     // one row per frame shown: shown_ns, frame_id (-1 when its strip did not read)
+  std::string frames_csv;     // one row per frame shown: shown_ns, frame_id (-1 when its strip did not read),
+                              // capture_to_shown_s (from the robot's physics stamp of the frame; empty if unknown)
   int camera_width_px = 640;  // the robot's frame (both cameras side by side)
   int camera_height_px = 240;
   int pose_width_px = 320;    // the drawing of the operator's pose
@@ -49,8 +50,11 @@ class OperatorView final : public VideoSink {
 
   void on_rtp(std::span<const std::uint8_t> datagram, std::int64_t arrival_ns) override;
   bool take_keyframe_request() override;
+  void on_frame_captured(std::uint64_t frame_id, std::int64_t captured_ns) override;
   // stops the view thread and completes the file
   void finish();
+  // frames shown, ids read, decoder counters, and capture_to_shown_s: the latency of every frame from the robot's
+  // physics step it shows to its display here (render, encode, RTP through the relay, jitter buffer, decode, draw)
   nlohmann::json summary() const;
 
  private:

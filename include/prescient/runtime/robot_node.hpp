@@ -28,6 +28,7 @@
 #include "prescient/net/jitter_buffer.hpp"
 #include "prescient/net/udp_socket.hpp"
 #include "prescient/promp/task_library.hpp"
+#include "prescient/runtime/latency_series.hpp"
 #include "prescient/runtime/protocol.hpp"
 #include "prescient/runtime/safety.hpp"
 #include "prescient/sim/camera.hpp"
@@ -61,16 +62,9 @@ struct RobotNodeConfig {
   bool realtime_priority = true;      // try SCHED_FIFO for the control thread (ignored when not permitted)
 };
 
-// a distribution of durations [s]
-struct Distribution {
-  std::vector<double> samples;
-  void add(double x) { samples.push_back(x); }
-  nlohmann::json to_json() const;  // count, mean, p50, p90, p99, max
-};
-
 struct RobotReport {
   std::uint64_t ticks = 0, deadline_misses = 0;
-  Distribution tick_late_s, tick_work_s, predictor_step_s, predictor_age_s, render_s, frame_sink_s;
+  LatencySeries tick_late_s, tick_work_s, predictor_step_s, predictor_age_s, render_s, frame_sink_s;
   std::uint64_t predictor_steps = 0, future_samples_used = 0;
   // packets by kind and fate
   std::uint64_t datagrams = 0, commands_accepted = 0, link_reports = 0, sync_answered = 0, sync_samples = 0;
