@@ -129,7 +129,7 @@ bool balance_signal(const std::string& name) {
     case wbc::Signal::kWaistZ: return true;
     case wbc::Signal::kJoint: {
       const std::string_view j = sim::kJointNames[static_cast<std::size_t>(s.index)];
-      return j.starts_with("torso_") || j.find("_hip_") != std::string_view::npos || j.ends_with("_knee") ||
+      return j.find("_hip_") != std::string_view::npos || j.ends_with("_knee") ||
              j.find("_ankle_") != std::string_view::npos;
     }
     default: return false;

@@ -157,12 +157,11 @@ TEST(RobotNodeLoopback, EngagesTracksHoldsAndRejectsForgeries) {
 namespace prescient::runtime {
 namespace {
 
-TEST(BalanceSignal, CoMWaistTorsoAndLegsButNotHandsArmsOrHead) {
-  for (const char* n : {"com_x", "com_y", "com_z", "waist_z", "torso_pitch", "torso_yaw", "l_hip_pitch", "r_knee",
-                        "l_ankle_roll"})
+TEST(BalanceSignal, CoMWaistAndLegsButNotHandsArmsHeadOrTorso) {
+  for (const char* n : {"com_x", "com_y", "com_z", "waist_z", "l_hip_pitch", "r_knee", "l_ankle_roll"})
     EXPECT_TRUE(balance_signal(n)) << n;
   for (const char* n : {"right_hand_x", "left_hand_z", "r_elbow", "l_shoulder_pitch", "neck_yaw", "r_wrist_prosup",
-                        "not_a_signal"})
+                        "torso_pitch", "torso_yaw", "not_a_signal"})
     EXPECT_FALSE(balance_signal(n)) << n;
 }
 

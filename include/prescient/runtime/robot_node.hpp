@@ -88,11 +88,14 @@ struct RobotReport {
   nlohmann::json to_json() const;
 };
 
-// the signals that carry the robot's balance: the CoM ground projection and height, the waist height, the torso
-// and leg joints. On our simulated robot the predicted whole-body references of a misrecognised squat (a bottle
-// reach taken for box_pick_low) tipped it over its heels in the live demo although each signal stayed in range;
-// by default these follow the operator's delayed command (demonstrated, consistent, always balanceable) and the
-// hands, arms and head are anticipated (RobotNodeConfig::anticipate_balance)
+// the signals that carry the robot's balance: the CoM ground projection and height, the waist height and the leg
+// joints. On our simulated robot the predicted whole-body references of a misrecognised squat (a bottle reach
+// taken for box_pick_low) tipped it over its heels in the live demo although each signal stayed in range; by
+// default these follow the operator's delayed command (demonstrated, consistent, always balanceable) and the
+// hands, arms, head and torso are anticipated (RobotNodeConfig::anticipate_balance). The torso is not one of them:
+// with it delayed the hands reached for predicted places from a delayed posture (`prescient eval compensation
+// --on-robot`, the 41 generated test motions: right hand after the transition 2.95 / 7.72 cm = 0.38 with the torso
+// delayed, 2.38 / 7.72 = 0.31 anticipated, no fall); the waist anticipated too made two of them fall
 bool balance_signal(const std::string& name);
 
 class RobotNode {
