@@ -55,9 +55,11 @@ void register_demo(CLI::App& app) {
       return j.contains(k) && j[k].is_number() ? j[k].get<double>() : std::nan("");
     };
     for (const nlohmann::json& d : summary["datasets"]) {
-      std::printf("%-32s right hand after transition: compensated %.2f cm, delayed %.2f cm, ratio %.2f (offline %.2f)\n",
+      std::printf("%-32s right hand after transition: compensated %.2f cm, delayed %.2f cm, ratio %.2f (offline %.2f; "
+                  "offline on the robot %.2f cm / %.2f cm = %.2f)\n",
                   d.value("title", "").c_str(), num(d, "compensated_after_cm"), num(d, "delayed_after_cm"),
-                  num(d, "ratio_after"), num(d, "offline_ratio_after"));
+                  num(d, "ratio_after"), num(d, "offline_ratio_after"), num(d, "offline_robot_compensated_after_cm"),
+                  num(d, "offline_robot_delayed_after_cm"), num(d, "offline_robot_ratio_after"));
     }
     std::printf("report: %s/report.html\n", cfg.out_dir.c_str());
   });

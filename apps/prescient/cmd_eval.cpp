@@ -10,6 +10,7 @@
 #include "prescient/eval/compensation.hpp"
 #include "prescient/eval/plot.hpp"
 #include "prescient/eval/prediction.hpp"
+#include "prescient/runtime/offline_robot.hpp"
 
 namespace prescient::cli {
 namespace {
@@ -52,7 +53,7 @@ struct CompensationArgs {
   std::vector<std::string> datasets;
   std::vector<std::string> train, test;
   std::string json, plot, blend = "bounded";
-  bool sweep = false, per_motion = false;
+  bool sweep = false, per_motion = false, on_robot = false, anticipate_balance = false;
   DatasetArgs dataset;
   eval::CompensationOptions options;
 };
@@ -60,6 +61,12 @@ struct CompensationArgs {
 void run_compensation(CompensationArgs& a) {
   a.options.config.blend = a.blend == "paper" ? compensate::BlendMode::kPaper : compensate::BlendMode::kBounded;
   if (a.sweep) a.options.round_trips_s = {0.0, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0};
+  if (a.anticipate_balance && !a.on_robot) throw CLI::ValidationError("--anticipate-balance needs --on-robot");
+  if (a.on_robot) {
+    a.options.on_robot = runtime::robot_in_the_loop(a.anticipate_balance);
+    std::fprintf(stderr, "eval compensation: on the robot (whole-body controller and MuJoCo, %s)\n",
+                 a.anticipate_balance ? "every signal anticipated" : "balance signals from the delayed command");
+  }
   eval::CompensationReport report;
   if (!a.train.empty() || !a.test.empty()) {
     if (a.train.empty() || a.test.empty()) throw CLI::ValidationError("--train and --test go together");
@@ -164,6 +171,12 @@ void register_eval(CLI::App& app) {
                  "also print one line per replayed motion: recognised task, alpha, onset, end of the transition,\n"
                  "fallback ticks, right-hand RMS error (compensated / delayed) with and after the transition");
   comp->add_flag("--sweep", c->sweep, "the round trips of Fig. 7: 0, 0.5, 1, 1.5, 2, 3, 4 s");
+  comp->add_flag("--on-robot", c->on_robot,
+                 "measure on the simulated robot: both references of every replay played through the whole-body\n"
+                 "controller and MuJoCo as `prescient robot` plays them (the balance signals, CoM, waist, torso and\n"
+                 "legs, from the delayed command), the errors taken on the robot's signals (about 25x real time)");
+  comp->add_flag("--anticipate-balance", c->anticipate_balance,
+                 "with --on-robot: anticipate the balance signals too, as `prescient robot --anticipate-balance`");
   comp->add_option("--seed", c->options.seed, "seed of the link's jitter")->capture_default_str();
   comp->add_option("--json", c->json, "write the records as JSON to this file");
   comp->add_option("--plot", c->plot, "draw Fig. 7a and Fig. 6 to this file (.png or .svg)");

@@ -186,6 +186,7 @@ struct Runner {
       r.tail_s = options.tail_s;
       const compensate::Compensator compensator(library, r.config);
       ReplayLog log = replay(compensator, motion.trajectory, r);
+      if (options.on_robot) options.on_robot(log);
       const ReplayErrors e = replay_errors(log);
       collect(acc, order, units, e, tau);
       MotionRecord m;

@@ -2,6 +2,7 @@
 #include "prescient/runtime/demo.hpp"
 
 #include <algorithm>
+#include <array>
 #include <charconv>
 #include <chrono>
 #include <cmath>
@@ -21,6 +22,7 @@
 #include "prescient/eval/plot.hpp"
 #include "prescient/promp/model_io.hpp"
 #include "prescient/retarget/retarget.hpp"
+#include "prescient/runtime/offline_robot.hpp"
 #include "prescient/runtime/operator_node.hpp"
 #include "prescient/runtime/process.hpp"
 #include "prescient/sim/plant.hpp"
@@ -495,11 +497,14 @@ std::string html_report(const nlohmann::json& summary) {
        "<th>compensated all [cm]</th><th>delayed all [cm]</th><th>ratio</th><th>compensated after [cm]</th>"
        "<th>delayed after [cm]</th><th>ratio after</th><th>&le; 1/3</th><th>live reference ratio after [cm / cm]</th>"
        "<th>offline ratio after (eval compensation) [cm / cm]</th>"
-       "<th>live vs offline</th><th>robot tracking, no delay [cm]</th></tr>\n";
+       "<th>live reference vs offline</th><th>offline on the robot ratio after (eval compensation --on-robot) [cm / cm]</th>"
+       "<th>measured vs offline on the robot</th><th>robot tracking, no delay [cm]</th></tr>\n";
   for (const nlohmann::json& d : summary["datasets"]) {
     const double ra = num_of(d, "ratio_after"), ora = num_of(d, "offline_ratio_after");
     const double rra = num_of(d, "reference_ratio_after");
     const double agreement = num_of(d, "reference_compensated_after_cm") / num_of(d, "offline_compensated_after_cm") - 1.0;
+    const double robot_agreement =
+        num_of(d, "compensated_after_cm") / num_of(d, "offline_robot_compensated_after_cm") - 1.0;
     h << "<tr><td>" << esc(d.value("title", "")) << "</td><td>" << d.value("motions", 0) << "</td><td>"
       << fixed(num_of(d, "compensated_all_cm"), 2) << "</td><td>" << fixed(num_of(d, "delayed_all_cm"), 2) << "</td><td>"
       << fixed(num_of(d, "ratio_all"), 2) << "</td><td>" << fixed(num_of(d, "compensated_after_cm"), 2) << "</td><td>"
@@ -508,6 +513,9 @@ std::string html_report(const nlohmann::json& summary) {
       << fixed(num_of(d, "reference_delayed_after_cm"), 2) << ")</td><td>" << fixed(ora, 2) << " (" << fixed(num_of(d, "offline_compensated_after_cm"), 2) << " / "
       << fixed(num_of(d, "offline_delayed_after_cm"), 2) << ")</td><td>" << (agreement >= 0 ? "+" : "")
       << fixed(100.0 * agreement, 0) << " % " << check(std::abs(agreement) <= 0.2) << "</td><td>"
+      << fixed(num_of(d, "offline_robot_ratio_after"), 2) << " (" << fixed(num_of(d, "offline_robot_compensated_after_cm"), 2)
+      << " / " << fixed(num_of(d, "offline_robot_delayed_after_cm"), 2) << ")</td><td>" << (robot_agreement >= 0 ? "+" : "")
+      << fixed(100.0 * robot_agreement, 0) << " % " << check(std::abs(robot_agreement) <= 0.2) << "</td><td>"
       << fixed(num_of(d, "ideal_cm"), 2) << "</td></tr>\n";
   }
   h << "</table>\n";
@@ -676,13 +684,22 @@ nlohmann::json run_demo(const DemoConfig& cfg_in, const std::function<void(const
     offline_options.round_trips_s = {cfg.round_trip_s};
     offline_options.table_jitter_std_s = link.sigma_s;
     offline_options.seed = cfg.seed;
-    const eval::CompensationReport offline = eval::evaluate_compensation(d.train, d.test, offline_options);
-    double off_c_all = kNan, off_d_all = kNan, off_c_after = kNan, off_d_after = kNan;
-    for (const eval::CompensationRecord& r : offline.records) {
-      if (r.signal != "right_hand") continue;
-      (r.with_transition ? off_c_all : off_c_after) = r.compensated_error;
-      (r.with_transition ? off_d_all : off_d_after) = r.delayed_error;
-    }
+    // the right hand's errors of an offline report: compensated all, delayed all, compensated after, delayed after
+    const auto right_hand = [](const eval::CompensationReport& report) {
+      std::array<double, 4> e{kNan, kNan, kNan, kNan};
+      for (const eval::CompensationRecord& r : report.records) {
+        if (r.signal != "right_hand") continue;
+        e[r.with_transition ? 0 : 2] = r.compensated_error;
+        e[r.with_transition ? 1 : 3] = r.delayed_error;
+      }
+      return e;
+    };
+    const auto [off_c_all, off_d_all, off_c_after, off_d_after] =
+        right_hand(eval::evaluate_compensation(d.train, d.test, offline_options));
+    // and with the robot in the loop (eval compensation --on-robot): the measured states' offline counterpart
+    offline_options.on_robot = robot_in_the_loop(false);
+    const auto [rob_c_all, rob_d_all, rob_c_after, rob_d_after] =
+        right_hand(eval::evaluate_compensation(d.train, d.test, offline_options));
     const nlohmann::json ideal = ideal_tracking(d.test);
 
     std::map<std::string, SessionMetrics> metrics;
@@ -739,6 +756,12 @@ nlohmann::json run_demo(const DemoConfig& cfg_in, const std::function<void(const
     dj["offline_delayed_after_cm"] = cm(off_d_after);
     dj["offline_ratio_all"] = ratio(off_c_all, off_d_all);
     dj["offline_ratio_after"] = ratio(off_c_after, off_d_after);
+    dj["offline_robot_compensated_all_cm"] = cm(rob_c_all);
+    dj["offline_robot_compensated_after_cm"] = cm(rob_c_after);
+    dj["offline_robot_delayed_all_cm"] = cm(rob_d_all);
+    dj["offline_robot_delayed_after_cm"] = cm(rob_d_after);
+    dj["offline_robot_ratio_all"] = ratio(rob_c_all, rob_d_all);
+    dj["offline_robot_ratio_after"] = ratio(rob_c_after, rob_d_after);
     dj["ideal_cm"] = cm(ideal.value("right_hand_m", kNan));
     dj["ideal"] = ideal;
     dj["motions_after"] = mc.motions_after;

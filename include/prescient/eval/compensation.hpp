@@ -9,6 +9,7 @@
 // transition ended (after transition), for both errors alike.
 #pragma once
 
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -71,6 +72,10 @@ struct CompensationOptions {
   promp::TrainOptions train;
   std::uint64_t seed = 1;
   double lead_s = 1.0, tail_s = 1.5;
+  // when set, called with every replay before its errors are taken: it may replace the log's compensated and
+  // delayed references by what a robot did with them (runtime::robot_in_the_loop plays them through the whole-body
+  // controller and the simulated robot), so that the errors are those of the robot the operator sees
+  std::function<void(ReplayLog&)> on_robot;
 };
 
 // one record: a signal at a round trip, with or without the transition

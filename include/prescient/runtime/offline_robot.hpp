@@ -1,0 +1,19 @@
+// runtime/offline_robot.hpp: the robot in the loop of the offline evaluation — `prescient eval compensation
+// --on-robot` and the demo's offline figures play each replay's references through the whole-body controller and
+// the MuJoCo robot, as `prescient robot` plays them (the balance signals from the delayed command unless
+// anticipate_balance, no feed-forward), so that the offline errors are those of the robot the operator sees and can
+// be compared with the live system's measured states like for like.
+#pragma once
+
+#include <functional>
+
+#include "prescient/eval/compensation.hpp"
+
+namespace prescient::runtime {
+
+// an eval::CompensationOptions::on_robot hook: replaces the log's compensated and delayed references by the
+// simulated robot's signals under each (one fresh plant and controller per call: safe to call from several
+// threads). Throws core::InputError when the log lacks a signal the controller needs (com_x, com_y, waist_z, hands).
+std::function<void(eval::ReplayLog&)> robot_in_the_loop(bool anticipate_balance = false);
+
+}  // namespace prescient::runtime
