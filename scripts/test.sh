@@ -9,6 +9,7 @@ echo "== release build (-Werror)"
 cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release -DPRESCIENT_WERROR=ON >/dev/null
 cmake --build build -j"$jobs"
 ctest --test-dir build --output-on-failure -j"$jobs"
+echo "== release tests done at $((SECONDS / 60)) min"
 
 # without libtorch (PRESCIENT_LSTM=OFF): proves the core builds and passes without it, and keeps ASan out of libtorch
 echo "== sanitizer build (ASan + UBSan, -Werror, no LSTM)"
@@ -18,8 +19,10 @@ cmake --build build-asan -j"$jobs"
 export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
 if [ -f tests/lsan.supp ]; then export LSAN_OPTIONS="suppressions=$PWD/tests/lsan.supp"; fi
-ctest --test-dir build-asan --output-on-failure -j"$jobs"
+# left out under the sanitizers: the QP timing benchmark (timings under ASan mean nothing)
+ctest --test-dir build-asan --output-on-failure -j"$jobs" -E '^QpBench\.'
+echo "== sanitizer tests done at $((SECONDS / 60)) min"
 
 echo "== benchmark smoke run"
 ./build/prescient bench --quick >/dev/null
-echo "all tests passed (release and sanitizers)"
+echo "all tests passed (release and sanitizers) in $((SECONDS / 60)) min"
