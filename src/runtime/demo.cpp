@@ -561,6 +561,28 @@ std::string html_report(const nlohmann::json& summary) {
   if (summary.contains("fault")) robot_row("fault run", summary["fault"]["robot"]);
   h << "</table>\n";
 
+  // the operator's jitter buffer per session: its added latency must not creep (a stale clock mapping under skew
+  // drifts it by the skew times the session's length); a creep over the session above a fifth of d fails
+  h << "<h2>Jitter buffer (operator side, fixed length d)</h2>\n<table><tr><th>session</th><th>d [ms]</th>"
+       "<th>added latency mean &plusmn; std [ms]</th><th>trend [ms/min]</th><th>creep over the session [ms]</th>"
+       "<th>no creep (&lt; d/5)</th><th>late states</th></tr>\n";
+  const auto jitter_row = [&](const std::string& label, const nlohmann::json& session) {
+    const nlohmann::json& op = session.contains("operator") ? session["operator"] : nlohmann::json();
+    if (!op.is_object() || !op.contains("jitter_buffer")) return;
+    const nlohmann::json& jb = op["jitter_buffer"];
+    const double d = num_of(jb, "length_s"), trend = num_of(jb, "added_trend");
+    const double elapsed = session.contains("robot") ? num_of(session["robot"], "elapsed_s") : kNan;
+    const double creep = trend * elapsed;
+    h << "<tr><td>" << esc(label) << "</td><td>" << fixed(1e3 * d, 0) << "</td><td>"
+      << fixed(1e3 * num_of(jb, "added_latency_mean_s"), 1) << " &plusmn; " << fixed(1e3 * num_of(jb, "added_latency_std_s"), 1)
+      << "</td><td>" << fixed(6e4 * trend, 3) << "</td><td>" << fixed(1e3 * creep, 2) << "</td><td>"
+      << check(std::abs(creep) < 0.2 * d) << "</td><td>" << jb.value("late", 0) << "</td></tr>\n";
+  };
+  for (const nlohmann::json& d : summary["datasets"])
+    for (const char* cond : {"compensated", "delayed"}) jitter_row(d.value("name", "") + " " + cond, d["sessions"][cond]);
+  if (summary.contains("fault")) jitter_row("fault run", summary["fault"]);
+  h << "</table>\n";
+
   // latency per stage of the first dataset's compensated session
   if (!summary["datasets"].empty()) {
     const nlohmann::json& op = summary["datasets"][0]["sessions"]["compensated"]["operator"];
@@ -735,33 +757,26 @@ nlohmann::json run_demo(const DemoConfig& cfg_in, const std::function<void(const
     dj["motions"] = static_cast<int>(d.test.size());
     dj["train_motions"] = static_cast<int>(d.train.size());
     auto cm = [](double v) { return std::isfinite(v) ? nlohmann::json(100.0 * v) : nlohmann::json(nullptr); };
-    dj["compensated_all_cm"] = cm(metric(mc, "right_hand", false));
-    dj["compensated_after_cm"] = cm(metric(mc, "right_hand", true));
-    dj["delayed_all_cm"] = cm(metric(md, "right_hand", false));
-    dj["delayed_after_cm"] = cm(metric(md, "right_hand", true));
     auto ratio = [](double a, double b) { return std::isfinite(a / b) ? nlohmann::json(a / b) : nlohmann::json(nullptr); };
-    dj["ratio_all"] = ratio(metric(mc, "right_hand", false), metric(md, "right_hand", false));
-    dj["ratio_after"] = ratio(metric(mc, "right_hand", true), metric(md, "right_hand", true));
-    const SessionMetrics& rc = metrics["compensated_ref"];
-    const SessionMetrics& rd = metrics["delayed_ref"];
-    dj["reference_compensated_all_cm"] = cm(metric(rc, "right_hand", false));
-    dj["reference_compensated_after_cm"] = cm(metric(rc, "right_hand", true));
-    dj["reference_delayed_all_cm"] = cm(metric(rd, "right_hand", false));
-    dj["reference_delayed_after_cm"] = cm(metric(rd, "right_hand", true));
-    dj["reference_ratio_all"] = ratio(metric(rc, "right_hand", false), metric(rd, "right_hand", false));
-    dj["reference_ratio_after"] = ratio(metric(rc, "right_hand", true), metric(rd, "right_hand", true));
-    dj["offline_compensated_all_cm"] = cm(off_c_all);
-    dj["offline_compensated_after_cm"] = cm(off_c_after);
-    dj["offline_delayed_all_cm"] = cm(off_d_all);
-    dj["offline_delayed_after_cm"] = cm(off_d_after);
-    dj["offline_ratio_all"] = ratio(off_c_all, off_d_all);
-    dj["offline_ratio_after"] = ratio(off_c_after, off_d_after);
-    dj["offline_robot_compensated_all_cm"] = cm(rob_c_all);
-    dj["offline_robot_compensated_after_cm"] = cm(rob_c_after);
-    dj["offline_robot_delayed_all_cm"] = cm(rob_d_all);
-    dj["offline_robot_delayed_after_cm"] = cm(rob_d_after);
-    dj["offline_robot_ratio_all"] = ratio(rob_c_all, rob_d_all);
-    dj["offline_robot_ratio_after"] = ratio(rob_c_after, rob_d_after);
+    // the right hand's four figures under a key prefix: compensated / delayed, all ticks / after the transition, ratios
+    const auto put = [&](const std::string& prefix, double c_all, double d_all, double c_after, double d_after) {
+      dj[prefix + "compensated_all_cm"] = cm(c_all);
+      dj[prefix + "compensated_after_cm"] = cm(c_after);
+      dj[prefix + "delayed_all_cm"] = cm(d_all);
+      dj[prefix + "delayed_after_cm"] = cm(d_after);
+      dj[prefix + "ratio_all"] = ratio(c_all, d_all);
+      dj[prefix + "ratio_after"] = ratio(c_after, d_after);
+    };
+    const auto right_hand_of = [&](const SessionMetrics& c, const SessionMetrics& dl) {
+      return std::array<double, 4>{metric(c, "right_hand", false), metric(dl, "right_hand", false),
+                                   metric(c, "right_hand", true), metric(dl, "right_hand", true)};
+    };
+    const std::array<double, 4> measured = right_hand_of(mc, md);
+    const std::array<double, 4> arrived = right_hand_of(metrics["compensated_ref"], metrics["delayed_ref"]);
+    put("", measured[0], measured[1], measured[2], measured[3]);
+    put("reference_", arrived[0], arrived[1], arrived[2], arrived[3]);
+    put("offline_", off_c_all, off_d_all, off_c_after, off_d_after);
+    put("offline_robot_", rob_c_all, rob_d_all, rob_c_after, rob_d_after);
     dj["ideal_cm"] = cm(ideal.value("right_hand_m", kNan));
     dj["ideal"] = ideal;
     dj["motions_after"] = mc.motions_after;
