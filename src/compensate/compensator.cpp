@@ -327,7 +327,19 @@ void Compensator::update_motion(CompensatorState& s, double operator_now_s) cons
       }
       if (ready) {
         std::fill(s.diverged.begin(), s.diverged.end(), 0);
-        start_transition(s, operator_now_s);
+        if (diverging(s)) {
+          // the operator is already outside the recognised task's band (S29's test, before any blend): a movement
+          // the library does not know, e.g. the repositioning from one recording's end pose to the next one's
+          // start, taken for a task's start (live demo: PutasideBox's stand-up from the bent end of recording 6,
+          // predicted as the bend down to the floor, tipped the robot). No transition: the delayed command goes
+          // on, through the fallback's (empty) blend, which re-recognises and returns to kDelayed at rest
+          s.diverged[static_cast<std::size_t>(s.task)] = 1;
+          start_blend_back(s);
+          s.next_recognition_s = operator_now_s + config_.recognition_period_s;
+          ++s.rejected_starts;
+        } else {
+          start_transition(s, operator_now_s);
+        }
       }
       break;
     }

@@ -11,6 +11,7 @@
 #include "prescient/compensate/compensator.hpp"
 #include "prescient/compensate/link_model.hpp"
 #include "prescient/core/dataset.hpp"
+#include "prescient/core/trajectory.hpp"
 #include "prescient/eval/compensation.hpp"
 #include "prescient/promp/task_library.hpp"
 
@@ -54,6 +55,37 @@ TEST(CompensationReplay, PutasideBoxAtOneAndAHalfSecondsHalvesTheRightHandError)
   ::testing::Test::RecordProperty("right_hand_after_transition_ratio", std::to_string(ratio));
   EXPECT_LT(ratio, 0.5);
   EXPECT_LT(e.compensated[k], e.delayed[k]);  // with the transition too
+}
+
+// a movement the library does not know, begun from a pose far from the task's start: the second half of a
+// PutasideBox recording (from the bent posture back up), as the operator's repositioning from one recording's end
+// to the next one's start in the live demo. Recognition finds the (only) task, but the operator is outside its band
+// at the recognised phase: no transition, the delayed command throughout (live, the prediction of the bend down to
+// the floor tipped the robot). The same recording from its start is compensated, no start rejected.
+TEST(CompensationReplay, AMovementBegunOutsideTheTasksBandIsNotCompensated) {
+  const std::vector<core::Motion> motions = putaside_box_100hz();
+  const core::Motion& test = motions.front();
+  const std::vector<core::Motion> train(motions.begin() + 1, motions.end());
+  const promp::TaskLibrary library = promp::train(train, promp::TrainOptions{});
+  ReplayOptions options;
+  options.config.backward_delay_s = 0.75;
+  options.link = compensate::LinkModel::for_round_trip(1.5, 1);
+  const compensate::Compensator compensator(library, options.config);
+
+  const int n = test.trajectory.n_samples();
+  core::Trajectory second_half = core::slice(test.trajectory, n / 2, n - n / 2);
+  second_half.time_s.array() -= second_half.time_s(0);
+  const ReplayLog half = replay(compensator, second_half, options);
+  int predicted_ticks = 0;
+  for (const compensate::Mode m : half.mode)
+    if (m == compensate::Mode::kTransition || m == compensate::Mode::kCompensated) ++predicted_ticks;
+  std::printf("[ measured ] second half: onset %.2f s, %d predicted ticks of %zu; whole: from %.2f s\n", half.onset_s,
+              predicted_ticks, half.mode.size(), replay(compensator, test.trajectory, options).compensated_from_s);
+  EXPECT_GE(half.onset_s, 0.0);  // the movement was seen and recognised
+  EXPECT_EQ(predicted_ticks, 0);
+  EXPECT_EQ(half.compensated_from_s, -1.0);
+  const ReplayLog whole = replay(compensator, test.trajectory, options);
+  EXPECT_GE(whole.compensated_from_s, 0.0);
 }
 
 }  // namespace

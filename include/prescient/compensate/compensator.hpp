@@ -159,6 +159,7 @@ struct CompensatorState {
   Eigen::VectorXd anchor;             // (N) posterior mean at the newest observation's phase
   std::vector<char> diverged;         // (n_tasks) tasks that fell back in the current motion
   std::uint64_t fallbacks = 0, motions = 0, rerecognitions = 0;
+  std::uint64_t rejected_starts = 0;  // recognitions not taken up: the operator already outside the task's band
 };
 
 // what one tick returns
