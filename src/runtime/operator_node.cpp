@@ -591,7 +591,8 @@ struct OperatorNode::Impl {
       return;
     }
     const double frame_id = state.state[static_cast<std::size_t>(layout.meta() + kMetaFrameId)];
-    if (video != nullptr && frame_id > newest_frame_id) {
+    // (a frame id is an integer below 2^53 as a double: anything else, NaN included, is not a frame id)
+    if (video != nullptr && frame_id > newest_frame_id && frame_id < 9.0e15) {
       newest_frame_id = frame_id;
       video->on_frame_captured(static_cast<std::uint64_t>(frame_id), sync.mapping().to_local(state.robot_stamp_ns));
     }
