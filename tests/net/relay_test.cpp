@@ -317,7 +317,9 @@ TEST(RelayLoopback, BackwardDelayIsConstantOutagesDropAndSyncCrossesUndelayed) {
 
 TEST(RelayLoopback, ForgedPacketsInjectedOnTheLinkAreAllRejectedAndRealOnesStillPass) {
   SteadyClock clock;
-  HmacKey key("operator and robot");
+  // one key object per thread, as the processes do (an HmacKey's OpenSSL context must not be shared: ASan caught
+  // a double free inside HMAC_Init_ex when the sender thread and this one used the same key at once)
+  HmacKey key("operator and robot"), sender_key("operator and robot");
   UdpSocket op(Endpoint{kLoopbackAddress, 0});
   UdpSocket robot(Endpoint{kLoopbackAddress, 0});
   RelayConfig config;
@@ -335,7 +337,7 @@ TEST(RelayLoopback, ForgedPacketsInjectedOnTheLinkAreAllRejectedAndRealOnesStill
       c.sequence = std::uint64_t(1000 + i);
       c.operator_stamp_ns = clock.now_ns();
       c.count = 12;
-      const std::size_t bytes = encode_command(c, &key, out);
+      const std::size_t bytes = encode_command(c, &sender_key, out);
       op.send_to(std::span<const std::uint8_t>(out.data(), bytes), relay.operator_endpoint());
       std::this_thread::sleep_for(std::chrono::milliseconds(10));
     }
