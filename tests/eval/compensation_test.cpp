@@ -24,16 +24,26 @@ std::vector<core::Motion> putaside_box_100hz() {
   return motions;
 }
 
-TEST(CompensationReplay, PutasideBoxAtOneAndAHalfSecondsHalvesTheRightHandError) {
-  const std::vector<core::Motion> motions = putaside_box_100hz();
-  ASSERT_EQ(motions.size(), 7u);
-  const core::Motion& test = motions.front();
-  const std::vector<core::Motion> train(motions.begin() + 1, motions.end());
-  const promp::TaskLibrary library = promp::train(train, promp::TrainOptions{});
+// Table S2's set-up on the first PutasideBox recording: a library trained on the other six, the 1.5 s round trip
+struct FirstRecordingOut {
+  std::vector<core::Motion> motions = putaside_box_100hz();
+  promp::TaskLibrary library = promp::train(std::vector<core::Motion>(motions.begin() + 1, motions.end()),
+                                            promp::TrainOptions{});
+  ReplayOptions options = [] {
+    ReplayOptions o;
+    o.config.backward_delay_s = 0.75;
+    o.link = compensate::LinkModel::for_round_trip(1.5, 1);
+    return o;
+  }();
+  const core::Motion& test() const { return motions.front(); }
+};
 
-  ReplayOptions options;
-  options.config.backward_delay_s = 0.75;
-  options.link = compensate::LinkModel::for_round_trip(1.5, 1);
+TEST(CompensationReplay, PutasideBoxAtOneAndAHalfSecondsHalvesTheRightHandError) {
+  const FirstRecordingOut setup;
+  ASSERT_EQ(setup.motions.size(), 7u);
+  const core::Motion& test = setup.test();
+  const promp::TaskLibrary& library = setup.library;
+  const ReplayOptions& options = setup.options;
   ASSERT_DOUBLE_EQ(options.link.jitter_std_s, 0.1);
   const compensate::Compensator compensator(library, options.config);
   const ReplayLog log = replay(compensator, test.trajectory, options);
@@ -61,16 +71,12 @@ TEST(CompensationReplay, PutasideBoxAtOneAndAHalfSecondsHalvesTheRightHandError)
 // PutasideBox recording (from the bent posture back up), as the operator's repositioning from one recording's end
 // to the next one's start in the live demo. Recognition finds the (only) task, but the operator is outside its band
 // at the recognised phase: no transition, the delayed command throughout (live, the prediction of the bend down to
-// the floor tipped the robot). The same recording from its start is compensated, no start rejected.
+// the floor tipped the robot). The same recording from its start is compensated.
 TEST(CompensationReplay, AMovementBegunOutsideTheTasksBandIsNotCompensated) {
-  const std::vector<core::Motion> motions = putaside_box_100hz();
-  const core::Motion& test = motions.front();
-  const std::vector<core::Motion> train(motions.begin() + 1, motions.end());
-  const promp::TaskLibrary library = promp::train(train, promp::TrainOptions{});
-  ReplayOptions options;
-  options.config.backward_delay_s = 0.75;
-  options.link = compensate::LinkModel::for_round_trip(1.5, 1);
-  const compensate::Compensator compensator(library, options.config);
+  const FirstRecordingOut setup;
+  const core::Motion& test = setup.test();
+  const ReplayOptions& options = setup.options;
+  const compensate::Compensator compensator(setup.library, options.config);
 
   const int n = test.trajectory.n_samples();
   core::Trajectory second_half = core::slice(test.trajectory, n / 2, n - n / 2);
