@@ -502,20 +502,22 @@ std::string html_report(const nlohmann::json& summary) {
   for (const nlohmann::json& d : summary["datasets"]) {
     const double ra = num_of(d, "ratio_after"), ora = num_of(d, "offline_ratio_after");
     const double rra = num_of(d, "reference_ratio_after");
-    const double agreement = num_of(d, "reference_compensated_after_cm") / num_of(d, "offline_compensated_after_cm") - 1.0;
-    const double robot_agreement =
-        num_of(d, "compensated_after_cm") / num_of(d, "offline_robot_compensated_after_cm") - 1.0;
+    // a live figure against its offline counterpart: the relative difference, and whether it is within 20 %
+    const auto agreement_cell = [&](const char* live, const char* offline) {
+      const double a = num_of(d, live) / num_of(d, offline) - 1.0;
+      return (a >= 0 ? "+" : "") + fixed(100.0 * a, 0) + " % " + check(std::abs(a) <= 0.2);
+    };
     h << "<tr><td>" << esc(d.value("title", "")) << "</td><td>" << d.value("motions", 0) << "</td><td>"
       << fixed(num_of(d, "compensated_all_cm"), 2) << "</td><td>" << fixed(num_of(d, "delayed_all_cm"), 2) << "</td><td>"
       << fixed(num_of(d, "ratio_all"), 2) << "</td><td>" << fixed(num_of(d, "compensated_after_cm"), 2) << "</td><td>"
       << fixed(num_of(d, "delayed_after_cm"), 2) << "</td><td><b>" << fixed(ra, 2) << "</b></td><td>" << check(ra <= 1.0 / 3.0)
       << "</td><td>" << fixed(rra, 2) << " (" << fixed(num_of(d, "reference_compensated_after_cm"), 2) << " / "
       << fixed(num_of(d, "reference_delayed_after_cm"), 2) << ")</td><td>" << fixed(ora, 2) << " (" << fixed(num_of(d, "offline_compensated_after_cm"), 2) << " / "
-      << fixed(num_of(d, "offline_delayed_after_cm"), 2) << ")</td><td>" << (agreement >= 0 ? "+" : "")
-      << fixed(100.0 * agreement, 0) << " % " << check(std::abs(agreement) <= 0.2) << "</td><td>"
+      << fixed(num_of(d, "offline_delayed_after_cm"), 2) << ")</td><td>"
+      << agreement_cell("reference_compensated_after_cm", "offline_compensated_after_cm") << "</td><td>"
       << fixed(num_of(d, "offline_robot_ratio_after"), 2) << " (" << fixed(num_of(d, "offline_robot_compensated_after_cm"), 2)
-      << " / " << fixed(num_of(d, "offline_robot_delayed_after_cm"), 2) << ")</td><td>" << (robot_agreement >= 0 ? "+" : "")
-      << fixed(100.0 * robot_agreement, 0) << " % " << check(std::abs(robot_agreement) <= 0.2) << "</td><td>"
+      << " / " << fixed(num_of(d, "offline_robot_delayed_after_cm"), 2) << ")</td><td>"
+      << agreement_cell("compensated_after_cm", "offline_robot_compensated_after_cm") << "</td><td>"
       << fixed(num_of(d, "ideal_cm"), 2) << "</td></tr>\n";
   }
   h << "</table>\n";
