@@ -37,6 +37,7 @@ struct StreamResult {
   int frames_sent = 0;
   int packets_sent = 0;
   int packets_lost = 0;
+  int packets_lost_at_the_ends = 0;   // before the first delivered packet or after the last: no gap shows them
   int popped = 0;
   int unreadable = 0;                 // popped frames whose id strip failed its check
   int popped_last_second = 0;         // popped after the last 30 frames began (readable or not)
@@ -63,6 +64,8 @@ StreamResult run_stream(int n, double loss, std::uint64_t seed, const DecoderCon
   std::vector<std::vector<std::uint8_t>> sources;
   std::map<std::uint64_t, Clock::time_point> last_packet_at;
   Frame frame;
+  bool delivered_one = false;
+  int lost_since_delivered = 0;  // lost packets since the last delivered one
   auto pop_all = [&] {
     while (decoder.pop(frame)) {
       const Clock::time_point now = Clock::now();
@@ -98,8 +101,15 @@ StreamResult run_stream(int n, double loss, std::uint64_t seed, const DecoderCon
       ++r.packets_sent;
       if (u(rng) < loss) {
         ++r.packets_lost;
+        if (delivered_one) {
+          ++lost_since_delivered;
+        } else {
+          ++r.packets_lost_at_the_ends;
+        }
         return;
       }
+      delivered_one = true;
+      lost_since_delivered = 0;
       decoder.push_rtp(packet);
       if (testing::parse(packet)->marker) last_packet_at[id] = Clock::now();
     });
@@ -113,16 +123,17 @@ StreamResult run_stream(int n, double loss, std::uint64_t seed, const DecoderCon
     std::this_thread::sleep_for(std::chrono::microseconds(500));
   }
   pop_all();
+  r.packets_lost_at_the_ends += lost_since_delivered;
   r.encoder = encoder.stats();
   r.decoder = decoder.stats();
   return r;
 }
 
 void print(const char* name, const StreamResult& r) {
-  std::printf("%s: %d frames, %d packets (%d lost) -> %d popped, %d unreadable, %zu ids; PSNR min %.1f median "
+  std::printf("%s: %d frames, %d packets (%d lost, %d of them at the ends) -> %d popped, %d unreadable, %zu ids; PSNR min %.1f median "
               "%.1f dB; last packet -> pop median %.1f max %.1f ms; %.0f bytes/frame; decoder warnings %lld errors "
               "%lld\n",
-              name, r.frames_sent, r.packets_sent, r.packets_lost, r.popped, r.unreadable, r.ids.size(),
+              name, r.frames_sent, r.packets_sent, r.packets_lost, r.packets_lost_at_the_ends, r.popped, r.unreadable, r.ids.size(),
               r.psnr_db.empty() ? 0.0 : *std::min_element(r.psnr_db.begin(), r.psnr_db.end()), median(r.psnr_db),
               median(r.delay_ms), r.delay_ms.empty() ? 0.0 : *std::max_element(r.delay_ms.begin(), r.delay_ms.end()),
               double(r.encoder.bytes_out) / std::max(1, r.frames_sent), static_cast<long long>(r.decoder.warnings),
@@ -179,7 +190,9 @@ TEST(RtpVp8Decoder, GoesOnThroughPacketLossAndNeverReadsAWrongId) {
   const StreamResult r = run_stream(150, 0.05, 20261213, config);
   print("5% loss", r);
   EXPECT_GT(r.packets_lost, 0);
-  EXPECT_EQ(r.decoder.packets_missing, r.packets_lost);
+  // the decoder sees a loss as a gap in the sequence numbers: one at the stream's very start or end makes none (the
+  // packet count, hence where the draws fall, depends on the encoder's timing)
+  EXPECT_EQ(r.decoder.packets_missing, r.packets_lost - r.packets_lost_at_the_ends);
   expect_ids_valid(r);
   EXPECT_EQ(r.decoder.errors, 0);
   EXPECT_GT(r.ids.size(), 5u);
@@ -258,6 +271,8 @@ TEST(RtpVp8Decoder, RecoversAfterGarbage) {
   int read = 0;
   std::uint64_t last_id = 0;
   Frame frame;
+  bool delivered_one = false;
+  int lost_since_delivered = 0;  // lost packets since the last delivered one
   auto pop_all = [&] {
     while (decoder.pop(frame)) {
       if (const auto id = read_frame_id(frame.rgb, frame.width_px, frame.height_px)) {
