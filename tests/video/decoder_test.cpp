@@ -271,8 +271,6 @@ TEST(RtpVp8Decoder, RecoversAfterGarbage) {
   int read = 0;
   std::uint64_t last_id = 0;
   Frame frame;
-  bool delivered_one = false;
-  int lost_since_delivered = 0;  // lost packets since the last delivered one
   auto pop_all = [&] {
     while (decoder.pop(frame)) {
       if (const auto id = read_frame_id(frame.rgb, frame.width_px, frame.height_px)) {
