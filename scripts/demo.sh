@@ -6,7 +6,7 @@
 # Extra arguments go to `prescient demo` (e.g. --quick: one motion per task, about 6 minutes).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release -DPRESCIENT_BUILD_TESTS=OFF >/dev/null
+cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release >/dev/null
 cmake --build build -j"$(nproc)" --target prescient_cli
 mkdir -p out
 ./build/prescient demo --out out/demo "$@"
