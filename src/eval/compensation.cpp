@@ -11,13 +11,14 @@
 #include <stdexcept>
 
 #include "prescient/core/error.hpp"
+#include "prescient/core/numeric.hpp"
 #include "prescient/eval/plot.hpp"
 #include "prescient/eval/signals.hpp"
 
 namespace prescient::eval {
 namespace {
 
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+using core::kNaN;
 
 std::vector<core::Motion> resampled(const std::vector<core::Motion>& motions, double rate_hz) {
   std::vector<core::Motion> out;

@@ -11,6 +11,7 @@
 #include <stdexcept>
 
 #include "prescient/core/error.hpp"
+#include "prescient/core/numeric.hpp"
 #include "prescient/eval/signals.hpp"
 
 namespace prescient::eval {
@@ -28,7 +29,7 @@ const char* label(Portion portion) {
 namespace {
 
 constexpr Portion kPortions[] = {Portion::kNoObs, Portion::kRecognition, Portion::kQuarter, Portion::kHalf};
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+using core::kNaN;
 
 // per (signal, portion, horizon index or -1 for the rest) the per-motion errors
 struct Key {

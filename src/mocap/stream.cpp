@@ -1,36 +1,24 @@
 // mocap/stream.cpp: the real-time player of recordings as MVN datagrams.
 #include "prescient/mocap/stream.hpp"
 
-#include <time.h>
-
 #include <chrono>
 #include <cmath>
 #include <stdexcept>
 
+#include "prescient/core/monotonic.hpp"
 #include "prescient/mocap/mvn_protocol.hpp"
 
 namespace prescient::mocap {
 
 namespace {
 
-constexpr std::int64_t kNsPerS = 1'000'000'000;
 constexpr std::int64_t kMsPerDay = 86'400'000;
 
 }  // namespace
 
-std::int64_t MonotonicClock::now_ns() {
-  timespec t{};
-  ::clock_gettime(CLOCK_MONOTONIC, &t);
-  return static_cast<std::int64_t>(t.tv_sec) * kNsPerS + t.tv_nsec;
-}
+std::int64_t MonotonicClock::now_ns() { return core::monotonic_now_ns(); }
 
-bool MonotonicClock::sleep_until_ns(std::int64_t deadline_ns) {
-  timespec t{};
-  t.tv_sec = static_cast<time_t>(deadline_ns / kNsPerS);
-  t.tv_nsec = static_cast<long>(deadline_ns % kNsPerS);
-  // clock_nanosleep returns the error number itself (EINTR on a signal), not through errno
-  return ::clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &t, nullptr) == 0;
-}
+bool MonotonicClock::sleep_until_ns(std::int64_t deadline_ns) { return core::sleep_until_monotonic_ns(deadline_ns); }
 
 std::uint32_t time_of_day_ms() {
   const auto since_epoch = std::chrono::system_clock::now().time_since_epoch();

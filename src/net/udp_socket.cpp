@@ -173,12 +173,12 @@ Received UdpSocket::try_receive(std::span<std::uint8_t> buffer) {
 }
 
 Received UdpSocket::receive(std::span<std::uint8_t> buffer, std::chrono::milliseconds timeout) {
-  using Clock = std::chrono::steady_clock;
-  const Clock::time_point deadline = Clock::now() + timeout;
+  using Steady = std::chrono::steady_clock;  // (net::Clock is the synchronised clock)
+  const Steady::time_point deadline = Steady::now() + timeout;
   while (true) {
     Received received = try_receive(buffer);
     if (received.ok()) return received;
-    const auto remaining = std::chrono::ceil<std::chrono::milliseconds>(deadline - Clock::now());
+    const auto remaining = std::chrono::ceil<std::chrono::milliseconds>(deadline - Steady::now());
     if (remaining.count() <= 0) return status_only(ReceiveStatus::kTimeout);
     pollfd waiting{fd_, POLLIN, 0};
     const int ready = ::poll(&waiting, 1, static_cast<int>(std::min<std::int64_t>(remaining.count(), 1 << 30)));

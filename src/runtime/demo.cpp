@@ -18,6 +18,7 @@
 #include "prescient/core/csv.hpp"
 #include "prescient/core/dataset.hpp"
 #include "prescient/core/error.hpp"
+#include "prescient/core/numeric.hpp"
 #include "prescient/eval/compensation.hpp"
 #include "prescient/eval/plot.hpp"
 #include "prescient/promp/model_io.hpp"
@@ -34,7 +35,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-constexpr double kNan = std::numeric_limits<double>::quiet_NaN();
+using core::kNaN;
 
 // ------------------------------------------------------------------------------------------------ the log file
 
@@ -79,14 +80,14 @@ LogTable read_log(const std::string& path) {
     if (cells.size() != t.columns.size())
       throw core::InputError(path, line_no, 1,
                              "expected " + std::to_string(t.columns.size()) + " cells, found " + std::to_string(cells.size()));
-    std::vector<double> row(cells.size(), kNan);
+    std::vector<double> row(cells.size(), kNaN);
     for (std::size_t c = 0; c < cells.size(); ++c) {
       if (static_cast<int>(c) == seg) continue;
       const std::string& s = cells[c];
       double v = 0.0;
       const auto [p, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
       if (ec != std::errc() || p != s.data() + s.size()) {
-        if (s == "nan" || s == "-nan") v = kNan;
+        if (s == "nan" || s == "-nan") v = kNaN;
         else throw core::InputError(path, line_no, static_cast<int>(c) + 1, "not a number: '" + s + "'");
       }
       row[c] = v;
@@ -135,7 +136,7 @@ SessionMetrics session_metrics(const std::string& path, const std::vector<double
   m.motions = n_motions;
   m.rows = t.rows.size();
   // the transition's end per motion: the first played state of the motion sampled in kCompensated
-  m.transition_end_s.assign(static_cast<std::size_t>(n_motions), kNan);
+  m.transition_end_s.assign(static_cast<std::size_t>(n_motions), kNaN);
   if (!transition_end_in.empty()) {
     for (int k = 0; k < n_motions && k < static_cast<int>(transition_end_in.size()); ++k)
       m.transition_end_s[static_cast<std::size_t>(k)] = transition_end_in[static_cast<std::size_t>(k)];
@@ -188,13 +189,13 @@ SessionMetrics session_metrics(const std::string& path, const std::vector<double
         ++count_after[s];
       }
     }
-    m.per_motion_all.push_back(n_all[k] > 0 ? std::sqrt(sum_all[k][0] / n_all[k]) : kNan);
-    m.per_motion_after.push_back(n_after[k] > 0 ? std::sqrt(sum_after[k][0] / n_after[k]) : kNan);
+    m.per_motion_all.push_back(n_all[k] > 0 ? std::sqrt(sum_all[k][0] / n_all[k]) : kNaN);
+    m.per_motion_after.push_back(n_after[k] > 0 ? std::sqrt(sum_after[k][0] / n_after[k]) : kNaN);
     if (n_after[k] > 0) ++m.motions_after;
   }
   for (std::size_t s = 0; s < ns; ++s) {
-    m.all[s] = count_all[s] > 0 ? m.all[s] / count_all[s] : kNan;
-    m.after[s] = count_after[s] > 0 ? m.after[s] / count_after[s] : kNan;
+    m.all[s] = count_all[s] > 0 ? m.all[s] / count_all[s] : kNaN;
+    m.after[s] = count_after[s] > 0 ? m.after[s] / count_after[s] : kNaN;
   }
   return m;
 }
@@ -243,7 +244,7 @@ nlohmann::json metrics_json(const SessionMetrics& m) {
 double metric(const SessionMetrics& m, const std::string& signal, bool after) {
   for (std::size_t s = 0; s < m.signals.size(); ++s)
     if (m.signals[s] == signal) return after ? m.after[s] : m.all[s];
-  return kNan;
+  return kNaN;
 }
 
 // a link setting of one session
@@ -379,7 +380,7 @@ nlohmann::json ideal_tracking(const std::vector<core::Motion>& test) {
     fell = fell || rep.fell;
     ++n;
   }
-  return {{"right_hand_m", n ? r / n : kNan}, {"left_hand_m", n ? l / n : kNan}, {"motions", n}, {"fell", fell}};
+  return {{"right_hand_m", n ? r / n : kNaN}, {"left_hand_m", n ? l / n : kNaN}, {"motions", n}, {"fell", fell}};
 }
 
 struct DatasetRun {
@@ -468,7 +469,7 @@ std::string esc(const std::string& in) {
 }
 
 double num_of(const nlohmann::json& j, const char* key) {
-  if (!j.is_object() || !j.contains(key) || !j[key].is_number()) return kNan;
+  if (!j.is_object() || !j.contains(key) || !j[key].is_number()) return kNaN;
   return j[key].get<double>();
 }
 
@@ -548,7 +549,7 @@ std::string html_report(const nlohmann::json& summary) {
   auto robot_row = [&](const std::string& name, const nlohmann::json& r) {
     if (!r.is_object()) return;
     const double rate = num_of(r, "deadline_miss_rate");
-    auto p = [&](const char* key, const char* q) { return r.contains(key) ? 1e3 * num_of(r[key], q) : kNan; };
+    auto p = [&](const char* key, const char* q) { return r.contains(key) ? 1e3 * num_of(r[key], q) : kNaN; };
     h << "<tr><td>" << esc(name) << "</td><td>" << r.value("ticks", 0) << "</td><td>" << r.value("deadline_misses", 0)
       << "</td><td>" << fixed(100.0 * rate, 3) << " %</td><td>" << check(rate < 0.001) << "</td><td>"
       << fixed(p("tick_work_s", "p99"), 2) << "</td><td>" << fixed(p("tick_late_s", "p99"), 2) << "</td><td>"
@@ -573,7 +574,7 @@ std::string html_report(const nlohmann::json& summary) {
     if (!op.is_object() || !op.contains("jitter_buffer")) return;
     const nlohmann::json& jb = op["jitter_buffer"];
     const double d = num_of(jb, "length_s"), trend = num_of(jb, "added_trend");
-    const double elapsed = session.contains("robot") ? num_of(session["robot"], "elapsed_s") : kNan;
+    const double elapsed = session.contains("robot") ? num_of(session["robot"], "elapsed_s") : kNaN;
     const double creep = trend * elapsed;
     h << "<tr><td>" << esc(label) << "</td><td>" << fixed(1e3 * d, 0) << "</td><td>"
       << fixed(1e3 * num_of(jb, "added_latency_mean_s"), 1) << " &plusmn; " << fixed(1e3 * num_of(jb, "added_latency_std_s"), 1)
@@ -710,7 +711,7 @@ nlohmann::json run_demo(const DemoConfig& cfg_in, const std::function<void(const
     offline_options.seed = cfg.seed;
     // the right hand's errors of an offline report: compensated all, delayed all, compensated after, delayed after
     const auto right_hand = [](const eval::CompensationReport& report) {
-      std::array<double, 4> e{kNan, kNan, kNan, kNan};
+      std::array<double, 4> e{kNaN, kNaN, kNaN, kNaN};
       for (const eval::CompensationRecord& r : report.records) {
         if (r.signal != "right_hand") continue;
         e[r.with_transition ? 0 : 2] = r.compensated_error;
@@ -779,7 +780,7 @@ nlohmann::json run_demo(const DemoConfig& cfg_in, const std::function<void(const
     put("reference_", arrived[0], arrived[1], arrived[2], arrived[3]);
     put("offline_", off_c_all, off_d_all, off_c_after, off_d_after);
     put("offline_robot_", rob_c_all, rob_d_all, rob_c_after, rob_d_after);
-    dj["ideal_cm"] = cm(ideal.value("right_hand_m", kNan));
+    dj["ideal_cm"] = cm(ideal.value("right_hand_m", kNaN));
     dj["ideal"] = ideal;
     dj["motions_after"] = mc.motions_after;
     nlohmann::json per_signal = nlohmann::json::array();
@@ -813,7 +814,7 @@ nlohmann::json run_demo(const DemoConfig& cfg_in, const std::function<void(const
     plot["compensated"] = (dir / "compensated" / "operator_log.csv").string();
     plot["delayed"] = (dir / "delayed" / "operator_log.csv").string();
     plot["motion"] = example;
-    const double te = example < static_cast<int>(mc.transition_end_s.size()) ? mc.transition_end_s[static_cast<std::size_t>(example)] : kNan;
+    const double te = example < static_cast<int>(mc.transition_end_s.size()) ? mc.transition_end_s[static_cast<std::size_t>(example)] : kNaN;
     if (std::isfinite(te)) plot["transition_end_s"] = te;
     plot["title"] = d.title + ", motion " + d.test[static_cast<std::size_t>(example)].task + "/" +
                     d.test[static_cast<std::size_t>(example)].id + ": what the operator did and saw";

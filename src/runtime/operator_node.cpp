@@ -22,6 +22,8 @@
 
 #include "prescient/core/csv.hpp"
 #include "prescient/core/error.hpp"
+#include "prescient/core/monotonic.hpp"
+#include "prescient/core/numeric.hpp"
 #include "prescient/mocap/frame.hpp"
 #include "prescient/mocap/mvn_protocol.hpp"
 #include "prescient/mocap/mvn_receiver.hpp"
@@ -278,14 +280,6 @@ nlohmann::json running_summary(const net::RunningStats& s) {
   return {{"count", s.count}, {"mean", s.mean}, {"std", s.std()}, {"min", s.min}, {"max", s.max}};
 }
 
-// waits until deadline_ns on CLOCK_MONOTONIC (the clock of net::SteadyClock); false when a signal cut it short
-bool sleep_until_ns(std::int64_t deadline_ns) {
-  timespec ts{};
-  ts.tv_sec = static_cast<time_t>(deadline_ns / 1'000'000'000);
-  ts.tv_nsec = static_cast<long>(deadline_ns % 1'000'000'000);
-  return clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == 0;
-}
-
 retarget::BodyPose to_body_pose(const mocap::BodyFrame& frame) {
   retarget::BodyPose pose;
   pose.position_m = frame.segment_position_m;
@@ -294,7 +288,7 @@ retarget::BodyPose to_body_pose(const mocap::BodyFrame& frame) {
 }
 
 constexpr int kRobotStages = 4;
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();  // kMetaCompensatorStart .. kMetaPhysicsEnd
+using core::kNaN;  // kMetaCompensatorStart .. kMetaPhysicsEnd
 
 }  // namespace
 
@@ -462,7 +456,7 @@ struct OperatorNode::Impl {
     const std::int64_t deadline = start_ns + k * period_ns;
     while (clock.now_ns() < deadline) {
       if (send_stopping()) return -1;
-      sleep_until_ns(deadline);  // a signal cuts it short: check the stop flag, sleep again
+      core::sleep_until_monotonic_ns(deadline);  // a signal cuts it short: check the stop flag, sleep again
     }
     if (send_stopping()) return -1;
     const std::int64_t late = clock.now_ns() - deadline;

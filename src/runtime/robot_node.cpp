@@ -3,7 +3,6 @@
 
 #include <pthread.h>
 #include <sched.h>
-#include <time.h>
 
 #include <algorithm>
 #include <cmath>
@@ -18,6 +17,8 @@
 #include <mujoco/mujoco.h>
 
 #include "prescient/core/error.hpp"
+#include "prescient/core/monotonic.hpp"
+#include "prescient/core/numeric.hpp"
 #include "prescient/net/clock_sync.hpp"
 #include "prescient/net/command_packet.hpp"
 #include "prescient/net/hmac.hpp"
@@ -32,14 +33,11 @@ namespace prescient::runtime {
 
 namespace {
 
-constexpr double kNan = std::numeric_limits<double>::quiet_NaN();
+using core::kNaN;
 
-// sleeps until an absolute CLOCK_MONOTONIC time (the clock SteadyClock reads)
+// sleeps until an absolute CLOCK_MONOTONIC time (the clock SteadyClock reads), through signals
 void sleep_until_ns(std::int64_t t_ns) {
-  timespec ts{};
-  ts.tv_sec = static_cast<time_t>(t_ns / 1'000'000'000);
-  ts.tv_nsec = static_cast<long>(t_ns % 1'000'000'000);
-  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
+  while (!core::sleep_until_monotonic_ns(t_ns)) {
   }
 }
 

@@ -1,4 +1,5 @@
-// core/core_test_util.hpp: shared helpers of the core tests (a per-test temporary folder, InputError checks).
+// core/core_test_util.hpp: shared helpers of the core tests (a per-test temporary folder, InputError checks, the
+// shipped recordings, cell edits).
 #pragma once
 
 #include <gtest/gtest.h>
@@ -84,6 +85,22 @@ template <typename F>
   }
   return ::testing::AssertionFailure() << "expected InputError at " << file.string() << ":" << line << ":" << column
                                        << ", nothing thrown";
+}
+
+// the shipped PutasideBox recordings
+inline const std::filesystem::path kPutasideBox = std::filesystem::path(PRESCIENT_SOURCE_DIR) / "data" / "putaside_box";
+
+// the same text with cell (row, column) of its comma-separated rows, both 0-based, replaced
+inline std::string replace_cell(const std::string& text, int row, int column, const std::string& cell) {
+  std::size_t start = 0;
+  for (int r = 0; r < row; ++r) {
+    start = text.find('\n', start) + 1;
+  }
+  for (int c = 0; c < column; ++c) {
+    start = text.find(',', start) + 1;
+  }
+  const std::size_t end = text.find_first_of(",\n", start);
+  return text.substr(0, start) + cell + text.substr(end);
 }
 
 }  // namespace prescient::core::testing

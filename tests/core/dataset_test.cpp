@@ -14,10 +14,11 @@ namespace {
 
 namespace fs = std::filesystem;
 using testing::read_file;
+using testing::kPutasideBox;
+using testing::replace_cell;
 using testing::TempFolder;
 using testing::throws_input_error;
 
-const fs::path kData = fs::path(PRESCIENT_SOURCE_DIR) / "data" / "putaside_box";
 
 const std::vector<std::string> kXsensSignals = {"right_hand_x", "right_hand_y", "right_hand_z", "left_hand_x",
                                                 "left_hand_y",  "left_hand_z",  "waist_z"};
@@ -25,23 +26,10 @@ const std::vector<std::string> kXsensSignals = {"right_hand_x", "right_hand_y", 
 // a copy of the shipped recordings in a fresh folder
 fs::path copy_real_data(const fs::path& to) {
   fs::create_directories(to);
-  for (const auto& entry : fs::directory_iterator(kData)) {
+  for (const auto& entry : fs::directory_iterator(kPutasideBox)) {
     fs::copy_file(entry.path(), to / entry.path().filename());
   }
   return to;
-}
-
-// the same text with cell (row, column), both 0-based, replaced
-std::string replace_cell(const std::string& text, int row, int column, const std::string& cell) {
-  std::size_t start = 0;
-  for (int r = 0; r < row; ++r) {
-    start = text.find('\n', start) + 1;
-  }
-  for (int c = 0; c < column; ++c) {
-    start = text.find(',', start) + 1;
-  }
-  const std::size_t end = text.find_first_of(",\n", start);
-  return text.substr(0, start) + cell + text.substr(end);
 }
 
 // n rows of `columns` comma-separated values, value = base + row + column / 100
@@ -131,10 +119,10 @@ TEST(PaperJointNames, AreThe32IcubJointsInModelOrder) {
 
 // ---- the shipped Xsens recordings
 
-TEST(RealData, PutasideBoxIsDetectedAsXsens) { EXPECT_EQ(detect_format(kData), DatasetFormat::kXsens); }
+TEST(RealData, PutasideBoxIsDetectedAsXsens) { EXPECT_EQ(detect_format(kPutasideBox), DatasetFormat::kXsens); }
 
 TEST(RealData, PutasideBoxLoadsSevenRecordingsOfHandAndWaist) {
-  const std::vector<Motion> motions = load_task_folder(kData);
+  const std::vector<Motion> motions = load_task_folder(kPutasideBox);
   ASSERT_EQ(motions.size(), 7u);
   EXPECT_EQ(ids_of(motions), (std::vector<std::string>{"1", "2", "3", "4", "5", "6", "7"}));
   const std::vector<int> expected_rows = {272, 226, 229, 248, 233, 270, 206};
@@ -143,7 +131,7 @@ TEST(RealData, PutasideBoxLoadsSevenRecordingsOfHandAndWaist) {
     const Trajectory& t = m.trajectory;
     SCOPED_TRACE("recording " + m.id);
     EXPECT_EQ(m.task, "putaside_box");
-    EXPECT_EQ(t.source, (kData / ("p" + m.id + ".csv")).string());
+    EXPECT_EQ(t.source, (kPutasideBox / ("p" + m.id + ".csv")).string());
     EXPECT_EQ(t.names, kXsensSignals);
     EXPECT_EQ(t.units, std::vector<std::string>(7, "m"));
     EXPECT_EQ(t.n_samples(), expected_rows[k]);
@@ -165,8 +153,8 @@ TEST(RealData, PutasideBoxLoadsSevenRecordingsOfHandAndWaist) {
 }
 
 TEST(RealData, SignalsAreTheRawSegmentColumns) {
-  const std::vector<Motion> motions = load_task_folder(kData);
-  const Trajectory segments = read_xsens_segments(kData / "p4.csv", 60.0);
+  const std::vector<Motion> motions = load_task_folder(kPutasideBox);
+  const Trajectory segments = read_xsens_segments(kPutasideBox / "p4.csv", 60.0);
   const Trajectory& t = motions[3].trajectory;
   const int raw_columns[7] = {70, 71, 72, 98, 99, 100, 2};
   for (int c = 0; c < 7; ++c) {
@@ -175,31 +163,31 @@ TEST(RealData, SignalsAreTheRawSegmentColumns) {
 }
 
 TEST(RealData, LoadDatasetOfATaskFolderMatchesLoadTaskFolder) {
-  const std::vector<Motion> direct = load_task_folder(kData);
-  const std::vector<Motion> dataset = load_dataset(kData);
+  const std::vector<Motion> direct = load_task_folder(kPutasideBox);
+  const std::vector<Motion> dataset = load_dataset(kPutasideBox);
   ASSERT_EQ(dataset.size(), direct.size());
   for (std::size_t k = 0; k < direct.size(); ++k) {
     EXPECT_EQ(dataset[k].id, direct[k].id);
     EXPECT_EQ(dataset[k].trajectory.values, direct[k].trajectory.values);
   }
   // a trailing slash does not change the task name
-  EXPECT_EQ(load_task_folder(kData.string() + "/").front().task, "putaside_box");
+  EXPECT_EQ(load_task_folder(kPutasideBox.string() + "/").front().task, "putaside_box");
 }
 
 TEST(RealData, RateAndTaskOptionsApply) {
   LoadOptions options;
   options.rate_hz = 120.0;
   options.task = "box";
-  const std::vector<Motion> motions = load_task_folder(kData, options);
+  const std::vector<Motion> motions = load_task_folder(kPutasideBox, options);
   EXPECT_EQ(motions.front().task, "box");
   EXPECT_DOUBLE_EQ(motions.front().trajectory.time_s(1), 1.0 / 120.0);
   options.rate_hz = -1.0;
-  EXPECT_TRUE(throws_input_error([&] { (void)load_task_folder(kData, options); }, kData, 0, 0));
+  EXPECT_TRUE(throws_input_error([&] { (void)load_task_folder(kPutasideBox, options); }, kPutasideBox, 0, 0));
 }
 
 TEST(RealData, CsvRoundTripOfEveryRecordingIsExact) {
   TempFolder temp;
-  for (const Motion& m : load_task_folder(kData)) {
+  for (const Motion& m : load_task_folder(kPutasideBox)) {
     const fs::path path = temp.path() / (m.id + ".csv");
     write_csv(path, m.trajectory);
     const Trajectory back = read_csv(path);
@@ -212,7 +200,7 @@ TEST(RealData, CsvRoundTripOfEveryRecordingIsExact) {
   const std::vector<Motion> again = load_task_folder(temp.path(), {.task = "again"});
   ASSERT_EQ(again.size(), 7u);
   EXPECT_EQ(ids_of(again), (std::vector<std::string>{"1", "2", "3", "4", "5", "6", "7"}));
-  EXPECT_EQ(again[6].trajectory.values, load_task_folder(kData)[6].trajectory.values);
+  EXPECT_EQ(again[6].trajectory.values, load_task_folder(kPutasideBox)[6].trajectory.values);
 }
 
 // ---- one corrupt recording among good ones

@@ -12,10 +12,11 @@ namespace prescient::core {
 namespace {
 
 namespace fs = std::filesystem;
+using testing::kPutasideBox;
+using testing::replace_cell;
 using testing::TempFolder;
 using testing::throws_input_error;
 
-const fs::path kData = fs::path(PRESCIENT_SOURCE_DIR) / "data" / "putaside_box";
 
 // a value with 17 significant digits
 std::string format(double value) {
@@ -49,21 +50,8 @@ std::string segment_file(int n_rows) {
   return text;
 }
 
-// the same file with cell (row, column), both 0-based, replaced by text
-std::string replace_cell(const std::string& text, int row, int column, const std::string& cell) {
-  std::size_t start = 0;
-  for (int r = 0; r < row; ++r) {
-    start = text.find('\n', start) + 1;
-  }
-  for (int c = 0; c < column; ++c) {
-    start = text.find(',', start) + 1;
-  }
-  const std::size_t end = text.find_first_of(",\n", start);
-  return text.substr(0, start) + cell + text.substr(end);
-}
-
 TEST(XsensSegments, RealRecordingHasNamedColumnsUnitsAndTime) {
-  const Trajectory t = read_xsens_segments(kData / "p1.csv", 60.0);
+  const Trajectory t = read_xsens_segments(kPutasideBox / "p1.csv", 60.0);
   ASSERT_EQ(t.n_samples(), 272);
   ASSERT_EQ(t.n_signals(), kXsensSegmentColumns);
   EXPECT_EQ(t.values.cols(), 161);
@@ -93,7 +81,7 @@ TEST(XsensSegments, RealQuaternionsAreUnitAfterDescaling) {
     std::string name = "p";
     name += std::to_string(k);
     name += ".csv";
-    const Trajectory t = read_xsens_segments(kData / name, 60.0);
+    const Trajectory t = read_xsens_segments(kPutasideBox / name, 60.0);
     double worst = 0.0;
     for (int s = 0; s < 23; ++s) {
       for (int r = 0; r < t.n_samples(); ++r) {
@@ -117,11 +105,11 @@ TEST(XsensSegments, DividesOrientationByTheExportScale) {
 }
 
 TEST(XsensSegments, RejectsBadRate) {
-  const fs::path path = kData / "p1.csv";
+  const fs::path path = kPutasideBox / "p1.csv";
   for (const double rate : {0.0, -60.0, std::numeric_limits<double>::quiet_NaN(),
                             std::numeric_limits<double>::infinity()}) {
     EXPECT_TRUE(throws_input_error([&] { (void)read_xsens_segments(path, rate); }, path, 0, 0)) << rate;
-    EXPECT_TRUE(throws_input_error([&] { (void)read_xsens_joints(kData / "1.csv", rate); }, kData / "1.csv", 0, 0));
+    EXPECT_TRUE(throws_input_error([&] { (void)read_xsens_joints(kPutasideBox / "1.csv", rate); }, kPutasideBox / "1.csv", 0, 0));
   }
 }
 
@@ -180,7 +168,7 @@ TEST(XsensSegments, RejectsBadCellsAtTheirLineAndColumn) {
 }
 
 TEST(XsensJoints, RealRecordingHasNamedColumnsInDegrees) {
-  const Trajectory t = read_xsens_joints(kData / "1.csv", 60.0);
+  const Trajectory t = read_xsens_joints(kPutasideBox / "1.csv", 60.0);
   ASSERT_EQ(t.n_samples(), 369);
   ASSERT_EQ(t.n_signals(), kXsensJointColumns);
   EXPECT_EQ(t.names[0], "jL5S1_x");
@@ -209,7 +197,7 @@ TEST(XsensJoints, RejectsWrongColumnCountAndBadCells) {
   EXPECT_TRUE(throws_input_error([&] { (void)read_xsens_joints(short_row, 60.0); }, short_row, 2, 66));
   const fs::path inf = temp.write("3.csv", row + "\n" + row + "\n" + "inf" + row.substr(1) + "\n");
   EXPECT_TRUE(throws_input_error([&] { (void)read_xsens_joints(inf, 60.0); }, inf, 3, 1));
-  const fs::path segments = kData / "p1.csv";
+  const fs::path segments = kPutasideBox / "p1.csv";
   EXPECT_TRUE(throws_input_error([&] { (void)read_xsens_joints(segments, 60.0); }, segments, 1, 67));
 }
 

@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <random>
+#include <vector>
 
 #include "prescient/mocap/frame.hpp"
 
@@ -70,6 +71,20 @@ inline BodyFrame random_frame(std::mt19937& rng, std::uint32_t sample_counter) {
   frame.has_com = true;
   for (int k = 0; k < 3; ++k) frame.com_position_m(k) = position(rng);
   return frame;
+}
+
+// big-endian fields of a datagram under construction (the MVN network byte order)
+using Bytes = std::vector<std::uint8_t>;
+inline void put_u16(Bytes& b, std::size_t at, std::uint16_t v) {
+  b[at] = static_cast<std::uint8_t>(v >> 8);
+  b[at + 1] = static_cast<std::uint8_t>(v);
+}
+inline void put_u32(Bytes& b, std::size_t at, std::uint32_t v) {
+  for (int k = 0; k < 4; ++k) b[at + static_cast<std::size_t>(k)] = static_cast<std::uint8_t>(v >> (24 - 8 * k));
+}
+inline void put_f32(Bytes& b, std::size_t at, float v) { put_u32(b, at, std::bit_cast<std::uint32_t>(v)); }
+inline std::uint32_t get_u32(const Bytes& b, std::size_t at) {
+  return (std::uint32_t{b[at]} << 24) | (std::uint32_t{b[at + 1]} << 16) | (std::uint32_t{b[at + 2]} << 8) | b[at + 3];
 }
 
 }  // namespace prescient::mocap::testing

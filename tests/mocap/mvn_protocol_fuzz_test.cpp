@@ -14,7 +14,8 @@
 namespace prescient::mocap {
 namespace {
 
-using Bytes = std::vector<std::uint8_t>;
+using testing::Bytes;
+using testing::put_f32;
 
 // what a mutation is expected to give
 enum class Expect { kAnything, kTruncated, kOversized, kNonFinite };
@@ -65,11 +66,6 @@ std::vector<std::size_t> float_offsets(const Bytes& b) {
     }
   }
   return at;
-}
-
-void put_f32(Bytes& b, std::size_t at, float v) {
-  const auto u = std::bit_cast<std::uint32_t>(v);
-  for (std::size_t k = 0; k < 4; ++k) b[at + k] = static_cast<std::uint8_t>(u >> (24 - 8 * k));
 }
 
 // the corpus: bit flips, truncations at every length, extensions, random header fields, huge item counts,

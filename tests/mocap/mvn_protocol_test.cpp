@@ -16,7 +16,11 @@ namespace {
 
 using testing::frames_bit_equal;
 using testing::random_frame;
-using Bytes = std::vector<std::uint8_t>;
+using testing::Bytes;
+using testing::get_u32;
+using testing::put_f32;
+using testing::put_u16;
+using testing::put_u32;
 
 Bytes to_bytes(std::span<const std::uint8_t> s) { return Bytes(s.begin(), s.end()); }
 
@@ -26,18 +30,6 @@ SampleDatagrams random_sample(std::uint32_t seed) {
   SampleDatagrams d;
   EXPECT_EQ(encode_sample(random_frame(rng, seed), 0, d), DatagramStatus::kOk);
   return d;
-}
-
-void put_u16(Bytes& b, std::size_t at, std::uint16_t v) {
-  b[at] = static_cast<std::uint8_t>(v >> 8);
-  b[at + 1] = static_cast<std::uint8_t>(v);
-}
-void put_u32(Bytes& b, std::size_t at, std::uint32_t v) {
-  for (int k = 0; k < 4; ++k) b[at + static_cast<std::size_t>(k)] = static_cast<std::uint8_t>(v >> (24 - 8 * k));
-}
-void put_f32(Bytes& b, std::size_t at, float v) { put_u32(b, at, std::bit_cast<std::uint32_t>(v)); }
-std::uint32_t get_u32(const Bytes& b, std::size_t at) {
-  return (std::uint32_t{b[at]} << 24) | (std::uint32_t{b[at + 1]} << 16) | (std::uint32_t{b[at + 2]} << 8) | b[at + 3];
 }
 
 DatagramStatus parse(const Bytes& b) {

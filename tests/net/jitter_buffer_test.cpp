@@ -9,10 +9,12 @@
 #include <random>
 #include <vector>
 
+#include "net_test_util.hpp"
+
 namespace prescient::net {
 namespace {
 
-constexpr std::int64_t kMs = 1'000'000;
+using testing::kMs;
 
 struct Arrival {
   std::uint64_t sequence;

@@ -17,6 +17,7 @@
 #include <thread>
 #include <vector>
 
+#include "net_test_util.hpp"
 #include "prescient/net/clock_sync.hpp"
 #include "prescient/net/command_packet.hpp"
 
@@ -81,7 +82,7 @@ TEST(LinkEmulator, OutagesDropBothWaysAndBackwardIsConstant) {
   EXPECT_EQ(link.sync(1.2, false).copies, 0);
 }
 
-constexpr std::int64_t kMs = 1'000'000;
+using testing::kMs;
 
 // the median lateness a loopback delivery may show: about 0.2 ms measured in a release build on this shared
 // 2-core machine; the sanitizers slow every thread (measured median 3.5 ms with a parallel build running)

@@ -11,6 +11,7 @@
 #include <stdexcept>
 #include <vector>
 
+#include "prescient/core/numeric.hpp"
 #include "prescient/promp/promp.hpp"
 #include "promp_test_util.hpp"
 
@@ -20,7 +21,7 @@ namespace {
 using testing::random_prior;
 using testing::relative_error;
 
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+using core::kNaN;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
 // ---------------------------------------------------------------------------------------------------- basis (S13)

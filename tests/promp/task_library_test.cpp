@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "prescient/core/error.hpp"
+#include "prescient/core/numeric.hpp"
 #include "prescient/promp/task_library.hpp"
 #include "prescient/promp/recognition.hpp"
 #include "promp_test_util.hpp"
@@ -16,7 +17,7 @@
 namespace prescient::promp {
 namespace {
 
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+using core::kNaN;
 
 class TaskLibraryTest : public ::testing::Test {
  protected:

@@ -14,7 +14,7 @@ namespace prescient::retarget {
 namespace {
 
 namespace fs = std::filesystem;
-constexpr double kDeg = std::numbers::pi / 180.0;
+using testing::kDeg;
 
 fs::path putaside(const std::string& file) { return fs::path(PRESCIENT_SOURCE_DIR) / "data" / "putaside_box" / file; }
 

@@ -14,7 +14,7 @@ namespace prescient::retarget {
 namespace {
 
 namespace fs = std::filesystem;
-constexpr double kDeg = std::numbers::pi / 180.0;
+using testing::kDeg;
 
 const RetargetModel& model() {
   static const RetargetModel m = make_retarget_model(load_default_robot_home());

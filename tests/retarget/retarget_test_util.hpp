@@ -2,10 +2,13 @@
 #pragma once
 
 #include <Eigen/Geometry>
+#include <numbers>
 
 #include "prescient/retarget/human_body.hpp"
 
 namespace prescient::retarget::testing {
+
+inline constexpr double kDeg = std::numbers::pi / 180.0;  // one degree [rad]
 
 // an upright operator in the N-pose facing +x (every anatomical frame equal to the global frame), feet 0.3 m apart
 inline BodyPose n_pose() {

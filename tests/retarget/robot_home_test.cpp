@@ -13,12 +13,13 @@
 
 #include "prescient/core/dataset.hpp"
 #include "prescient/core/error.hpp"
+#include "retarget/retarget_test_util.hpp"
 
 namespace prescient::retarget {
 namespace {
 
 namespace fs = std::filesystem;
-constexpr double kDeg = std::numbers::pi / 180.0;
+using testing::kDeg;
 
 fs::path robot_dir() { return fs::path(PRESCIENT_SOURCE_DIR) / "data" / "robot"; }
 

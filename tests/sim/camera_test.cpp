@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "prescient/sim/plant.hpp"
+#include "sim/sim_test_util.hpp"
 
 #if defined(__SANITIZE_ADDRESS__)
 // LeakSanitizer suppressions built into the test binary; keep in sync with tests/sim/lsan.supp (it says why)
@@ -31,7 +32,7 @@ namespace prescient::sim {
 namespace {
 
 const std::string kSourceDir = PRESCIENT_SOURCE_DIR;
-const std::string kModelPath = kSourceDir + "/data/robot/icub_like.xml";
+using testing::kModelPath;
 
 struct ImageStats {
   double mean = 0.0;

@@ -12,12 +12,13 @@
 #include <string>
 
 #include "prescient/sim/plant.hpp"
+#include "sim/sim_test_util.hpp"
 
 namespace prescient::sim {
 namespace {
 
-const std::string kRobotDir = std::string(PRESCIENT_SOURCE_DIR) + "/data/robot";
-const std::string kModelPath = kRobotDir + "/icub_like.xml";
+using testing::kModelPath;
+using testing::kRobotDir;
 const std::string kHomePosePath = kRobotDir + "/home_pose.json";
 
 constexpr double kPi = 3.14159265358979323846;

@@ -18,6 +18,8 @@
 #include <string>
 #include <vector>
 
+#include "sim/sim_test_util.hpp"
+
 // counts every operator new of the test binary, so a test can check that the control-loop calls do not allocate.
 // Not under AddressSanitizer, which replaces all the operator new/delete variants itself (mixing would mismatch).
 namespace {
@@ -38,7 +40,7 @@ void operator delete(void* memory, std::size_t) noexcept { std::free(memory); }
 namespace prescient::sim {
 namespace {
 
-const std::string kModelPath = std::string(PRESCIENT_SOURCE_DIR) + "/data/robot/icub_like.xml";
+using testing::kModelPath;
 
 // writes text to a fresh file under the temp directory and returns its path
 std::string temp_file(const std::string& name, const std::string& text) {

@@ -11,6 +11,7 @@
 #include "prescient/sim/plant.hpp"
 #include "prescient/wbc/simulate.hpp"
 #include "wbc/allocation_counter.hpp"
+#include "wbc/wbc_test_util.hpp"
 
 namespace prescient::wbc {
 namespace {
@@ -29,12 +30,7 @@ ControlStatus tick(WholeBodyController& controller, sim::Plant& plant, const Con
   return status;
 }
 
-// the controller without its wall-time budget: a loaded machine or a sanitizer build must not turn a slow solve
-// into a held command in these tests of what the controller computes (the budget itself: qp_solver_test.cpp)
-ControllerConfig untimed(ControllerConfig config = {}) {
-  config.qp.time_budget_us = 0.0;
-  return config;
-}
+using testing::untimed;
 
 double horizontal_distance(const Eigen::Vector3d& a, const Eigen::Vector3d& b) { return (a - b).head<2>().norm(); }
 

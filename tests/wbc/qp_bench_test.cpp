@@ -6,14 +6,12 @@
 #include <cstdio>
 #include <random>
 
+#include "sanitizers.hpp"
+
 namespace prescient::wbc {
 namespace {
 
-#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
-constexpr bool kSanitized = true;  // instrumented builds time shorter sequences and assert nothing on speed
-#else
-constexpr bool kSanitized = false;
-#endif
+using tests::kSanitized;  // instrumented builds time shorter sequences and assert nothing on speed
 #if defined(NDEBUG)
 constexpr bool kOptimised = !kSanitized;
 #else

@@ -16,6 +16,7 @@
 #include "prescient/wbc/qp.hpp"
 #include "prescient/wbc/qp_bench.hpp"
 #include "prescient/wbc/qp_json.hpp"
+#include "sanitizers.hpp"
 #include "wbc/ipopt_reference.hpp"
 
 // ---------------------------------------------------------------------------------------------------------------
@@ -98,11 +99,7 @@ namespace prescient::wbc {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
-#if defined(PRESCIENT_QP_TEST_SANITIZED)
-constexpr bool kSanitized = true;  // instrumented builds run shorter sequences and fewer Ipopt problems
-#else
-constexpr bool kSanitized = false;
-#endif
+using tests::kSanitized;  // instrumented builds run shorter sequences and fewer Ipopt problems
 
 // a problem from dense literals
 QpProblem small_problem(const Eigen::MatrixXd& h, const Eigen::VectorXd& g, const Eigen::MatrixXd& a,

@@ -16,15 +16,14 @@
 #include "prescient/core/error.hpp"
 #include "prescient/core/xsens.hpp"
 #include "prescient/retarget/retarget.hpp"
+#include "sanitizers.hpp"
+#include "wbc/wbc_test_util.hpp"
 
 namespace prescient::wbc {
 namespace {
 
-#if defined(__SANITIZE_ADDRESS__)
-constexpr bool kSanitized = true;  // instrumented builds play a 2 s slice of each motion
-#else
-constexpr bool kSanitized = false;
-#endif
+using testing::untimed;
+using tests::kSanitized;  // instrumented builds play a 2 s slice of each motion
 
 const std::filesystem::path kData = PRESCIENT_DATA_DIR;
 
@@ -48,14 +47,6 @@ core::Trajectory maybe_sliced(const core::Trajectory& t) {
   if (!kSanitized) return t;
   const int n = std::min(t.n_samples(), static_cast<int>(2.0 * t.n_samples() / std::max(t.duration_s(), 1e-3)));
   return core::slice(t, 0, n);
-}
-
-// the controller without its wall-time budget: a loaded machine (or a sanitizer build) must not turn a slow solve
-// into a held command in a test of the physics
-ControllerConfig untimed() {
-  ControllerConfig config;
-  config.qp.time_budget_us = 0.0;
-  return config;
 }
 
 void expect_no_fall_no_slide(const SimulationReport& r, const std::string& what) {
