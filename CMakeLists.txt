@@ -26,6 +26,12 @@ endif()
 if(PRESCIENT_WERROR)
   add_compile_options(-Werror)
 endif()
+# a unity build (-DCMAKE_UNITY_BUILD=ON, the sanitizer build of scripts/test.sh: a third of its time) compiles each
+# .cpp as an #include of a batch file, where GCC takes an Impl's member of an anonymous-namespace type for an ODR
+# hazard across files; it is not one (the batch is still one translation unit)
+if(CMAKE_UNITY_BUILD AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  add_compile_options(-Wno-subobject-linkage)
+endif()
 if(PRESCIENT_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   # the sanitizers' instrumentation makes GCC 12 report false -Wmaybe-uninitialized inside libstdc++ (std::regex)

@@ -13,13 +13,13 @@ echo "== release tests done at $((SECONDS / 60)) min"
 
 # without libtorch (PRESCIENT_LSTM=OFF): proves the core builds and passes without it, and keeps ASan out of libtorch
 echo "== sanitizer build (ASan + UBSan, -Werror, no LSTM)"
-# -g1: line tables only (ASan's reports keep file:line), a third off the build's time
-cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS_DEBUG="-O1 -g1" \
+# -g1: line tables only (ASan's reports keep file:line); a unity build: the heavy headers (Eigen, GoogleTest, CLI11,
+# nlohmann-json) compiled once per batch of eight files, not once per file. Together they halve this build's time.
+cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS_DEBUG="-O1 -g1" -DCMAKE_UNITY_BUILD=ON \
   -DPRESCIENT_WERROR=ON -DPRESCIENT_BUILD_TESTS=ON -DPRESCIENT_SANITIZE=ON -DPRESCIENT_LSTM=OFF >/dev/null
 cmake --build build-asan -j"$jobs"
 export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
-if [ -f tests/lsan.supp ]; then export LSAN_OPTIONS="suppressions=$PWD/tests/lsan.supp"; fi
 # left out under the sanitizers: the QP timing benchmark (timings under ASan mean nothing)
 ctest --test-dir build-asan --output-on-failure --no-tests=error -j"$jobs" -E '^QpBench\.'
 echo "== sanitizer tests done at $((SECONDS / 60)) min"
