@@ -2,6 +2,7 @@
 #include <spdlog/spdlog.h>
 
 #include <cstdio>
+#include <filesystem>
 #include <memory>
 
 #include "commands.hpp"
@@ -10,6 +11,7 @@
 #include "prescient/eval/compensation.hpp"
 #include "prescient/eval/plot.hpp"
 #include "prescient/eval/prediction.hpp"
+#include "prescient/retarget/retarget.hpp"
 #include "prescient/runtime/offline_robot.hpp"
 
 namespace prescient::cli {
@@ -58,6 +60,23 @@ struct CompensationArgs {
   eval::CompensationOptions options;
 };
 
+// --on-robot plays robot references: a dataset of Xsens recordings (the operator's body, e.g. the shipped PutasideBox)
+// is retargeted first, as `prescient sim` and the demo do; robot-layout datasets are read as they are
+std::vector<core::Motion> load_robot_references(const std::vector<std::string>& paths, const DatasetArgs& args) {
+  std::vector<core::Motion> all;
+  for (const std::string& p : paths) {
+    std::vector<core::Motion> m = load_all({p}, args);
+    if (core::detect_format(std::filesystem::path(m.front().trajectory.source).parent_path()) ==
+        core::DatasetFormat::kXsens) {
+      std::fprintf(stderr, "eval compensation: %s holds Xsens recordings: retargeted to the robot first\n", p.c_str());
+      m = retarget::load_retargeted_dataset(retarget::make_retarget_model(retarget::load_default_robot_home()), p,
+                                            args.load_options());
+    }
+    all.insert(all.end(), std::make_move_iterator(m.begin()), std::make_move_iterator(m.end()));
+  }
+  return all;
+}
+
 void run_compensation(CompensationArgs& a) {
   a.options.config.blend = a.blend == "paper" ? compensate::BlendMode::kPaper : compensate::BlendMode::kBounded;
   if (a.sweep) a.options.round_trips_s = {0.0, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0};
@@ -67,17 +86,20 @@ void run_compensation(CompensationArgs& a) {
     std::fprintf(stderr, "eval compensation: on the robot (whole-body controller and MuJoCo, %s)\n",
                  a.anticipate_balance ? "every signal anticipated" : "balance signals from the delayed command");
   }
+  const auto load = [&a](const std::vector<std::string>& paths) {
+    return a.on_robot ? load_robot_references(paths, a.dataset) : load_all(paths, a.dataset);
+  };
   eval::CompensationReport report;
   if (!a.train.empty() || !a.test.empty()) {
     if (a.train.empty() || a.test.empty()) throw CLI::ValidationError("--train and --test go together");
-    const auto train = load_all(a.train, a.dataset);
-    const auto test = load_all(a.test, a.dataset);
+    const auto train = load(a.train);
+    const auto test = load(a.test);
     std::fprintf(stderr, "eval compensation: %zu training and %zu test motions, %zu round trips\n", train.size(),
                  test.size(), a.options.round_trips_s.size());
     report = eval::evaluate_compensation(train, test, a.options);
   } else {
     const std::vector<std::string> paths = a.datasets.empty() ? std::vector<std::string>{default_dataset()} : a.datasets;
-    const auto motions = load_all(paths, a.dataset);
+    const auto motions = load(paths);
     std::fprintf(stderr, "eval compensation: leave-one-out over %zu motions, %zu round trips\n", motions.size(),
                  a.options.round_trips_s.size());
     report = eval::evaluate_compensation_loo(motions, a.options);
@@ -173,8 +195,9 @@ void register_eval(CLI::App& app) {
   comp->add_flag("--sweep", c->sweep, "the round trips of Fig. 7: 0, 0.5, 1, 1.5, 2, 3, 4 s");
   comp->add_flag("--on-robot", c->on_robot,
                  "measure on the simulated robot: both references of every replay played through the whole-body\n"
-                 "controller and MuJoCo as `prescient robot` plays them (the balance signals, CoM, waist, torso and\n"
-                 "legs, from the delayed command), the errors taken on the robot's signals (about 25x real time)");
+                 "controller and MuJoCo as `prescient robot` plays them (the balance signals, CoM, waist and legs,\n"
+                 "from the delayed command), the errors taken on the robot's signals (about 25x real time); Xsens\n"
+                 "recordings (e.g. the default PutasideBox) are retargeted to the robot first");
   comp->add_flag("--anticipate-balance", c->anticipate_balance,
                  "with --on-robot: anticipate the balance signals too, as `prescient robot --anticipate-balance`");
   comp->add_option("--seed", c->options.seed, "seed of the link's jitter")->capture_default_str();

@@ -55,7 +55,7 @@ void register_robot(CLI::App& app) {
       ->check(CLI::ExistingFile);
   cmd->add_flag("--delayed", a->delayed, "no compensation: execute the newest received command (the baseline)");
   cmd->add_flag("--anticipate-balance", a->node.anticipate_balance,
-                "also take the CoM, waist, torso and leg references from the prediction (by default they follow the\n"
+                "also take the CoM, waist and leg references from the prediction (by default they follow the\n"
                 "delayed command: the predicted squat of a misrecognised motion tipped the simulated robot over)");
   cmd->add_option("--backward-delay", a->backward_delay_s, "tau_b,D until the first link report [s]")
       ->check(CLI::Range(0.0, 10.0))

@@ -45,7 +45,7 @@ struct RobotNodeConfig {
   net::Endpoint peer{net::kLoopbackAddress, kRelayRobotPort};  // where state, video and sync requests go
   std::string key_file;               // pre-shared HMAC key: packets without a valid tag are dropped (empty: none)
   bool compensate = true;             // false: the robot executes the newest received command (the baseline)
-  bool anticipate_balance = false;    // also the balance signals (CoM, waist, torso, legs) from the prediction;
+  bool anticipate_balance = false;    // also the balance signals (CoM, waist, legs) from the prediction;
                                       // false: those follow the delayed command (see balance_signal)
   compensate::CompensatorConfig compensator;  // its backward delay is the default until a link report arrives
   std::string model_path;             // MJCF; empty: sim::default_model_path()
