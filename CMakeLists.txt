@@ -196,6 +196,11 @@ if(PRESCIENT_BUILD_TESTS)
   add_test(NAME cli.retarget COMMAND prescient_cli retarget "${cli_dir}/gen/goals/train/human" -o "${cli_dir}/ret")
   set_tests_properties(cli.retarget PROPERTIES FIXTURES_REQUIRED cli_gen FIXTURES_SETUP cli_ret
                        PASS_REGULAR_EXPRESSION "bottle_table/7.csv")
+  # the robot in the loop on the Xsens recordings: retargeted first, then both references played through the
+  # controller and MuJoCo (about 7 s in a release build)
+  add_test(NAME cli.eval_compensation_on_robot COMMAND prescient_cli eval compensation --on-robot)
+  set_tests_properties(cli.eval_compensation_on_robot PROPERTIES
+                       PASS_REGULAR_EXPRESSION "retargeted to the robot first.*right_hand +cm +[0-9]+\\.[0-9]+ / ")
   add_test(NAME cli.eval_prediction_retargeted COMMAND prescient_cli eval prediction "${cli_dir}/ret" --table s1)
   set_tests_properties(cli.eval_prediction_retargeted PROPERTIES FIXTURES_REQUIRED cli_ret
                        PASS_REGULAR_EXPRESSION "signals fall from no obs to 1/2 motion")
