@@ -1,179 +1,45 @@
 // compensate/allocation_test.cpp: the compensator's tick allocates nothing once make_state/make_output sized
 // everything ("step() allocates nothing", compensator.hpp).
-//
-// Every global operator new/delete of this test executable is replaced by a counting one. Eigen does not allocate
-// through operator new (its aligned_malloc calls std::malloc), so outside the sanitizer builds malloc, calloc,
-// realloc and the aligned allocators are interposed too (glibc's __libc_* entry points do the work); under
-// AddressSanitizer, which owns malloc, only operator new is counted. To find an allocation, run one test under gdb
-// with PRESCIENT_TRAP_ALLOCATION=1: the first counted allocation inside the measured ticks traps.
+// The counters: tests/counting_allocator.hpp (operator new always, malloc outside the sanitizer builds; Eigen's heap
+// goes through malloc).
 #include <gtest/gtest.h>
 
-#include <atomic>
 #include <cmath>
 #include <cstdint>
-#include <cstdlib>
-#include <new>
 #include <vector>
 
 #include "compensate/compensate_test_util.hpp"
+#include "counting_allocator.hpp"
 #include "prescient/compensate/compensator.hpp"
-
-#if defined(__SANITIZE_ADDRESS__)
-#define PRESCIENT_COUNT_MALLOC 0
-#else
-#define PRESCIENT_COUNT_MALLOC 1
-#endif
-
-namespace {
-
-std::atomic<long> g_new_calls{0};     // operator new, every variant
-std::atomic<long> g_malloc_calls{0};  // malloc and friends (when interposed)
-std::atomic<bool> g_trap{false};      // trap at the next counted allocation (debugging under gdb)
-void* volatile g_sink = nullptr;      // keeps the compiler from eliding the allocations of the self-check
-
-inline void count(std::atomic<long>& counter) {
-  counter.fetch_add(1, std::memory_order_relaxed);
-  if (g_trap.load(std::memory_order_relaxed)) __builtin_trap();
-}
-
-void* counted_new(std::size_t size) {
-  count(g_new_calls);
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void* counted_new_nothrow(std::size_t size) noexcept {
-  count(g_new_calls);
-  return std::malloc(size == 0 ? 1 : size);
-}
-void* counted_new_aligned(std::size_t size, std::align_val_t align) {
-  count(g_new_calls);
-  const auto a = static_cast<std::size_t>(align);
-  const std::size_t rounded = (size + a - 1) / a * a;  // aligned_alloc wants a multiple of the alignment
-  if (void* p = std::aligned_alloc(a, rounded == 0 ? a : rounded)) return p;
-  throw std::bad_alloc();
-}
-void* counted_new_aligned_nothrow(std::size_t size, std::align_val_t align) noexcept {
-  try {
-    return counted_new_aligned(size, align);
-  } catch (const std::bad_alloc&) {
-    return nullptr;
-  }
-}
-
-}  // namespace
-
-void* operator new(std::size_t size) { return counted_new(size); }
-void* operator new[](std::size_t size) { return counted_new(size); }
-void* operator new(std::size_t size, const std::nothrow_t&) noexcept { return counted_new_nothrow(size); }
-void* operator new[](std::size_t size, const std::nothrow_t&) noexcept { return counted_new_nothrow(size); }
-void* operator new(std::size_t size, std::align_val_t align) { return counted_new_aligned(size, align); }
-void* operator new[](std::size_t size, std::align_val_t align) { return counted_new_aligned(size, align); }
-void* operator new(std::size_t size, std::align_val_t align, const std::nothrow_t&) noexcept {
-  return counted_new_aligned_nothrow(size, align);
-}
-void* operator new[](std::size_t size, std::align_val_t align, const std::nothrow_t&) noexcept {
-  return counted_new_aligned_nothrow(size, align);
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
-void operator delete(void* p, const std::nothrow_t&) noexcept { std::free(p); }
-void operator delete[](void* p, const std::nothrow_t&) noexcept { std::free(p); }
-void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
-void operator delete(void* p, std::align_val_t, const std::nothrow_t&) noexcept { std::free(p); }
-void operator delete[](void* p, std::align_val_t, const std::nothrow_t&) noexcept { std::free(p); }
-
-#if PRESCIENT_COUNT_MALLOC
-// glibc's allocator under its internal names; free stays glibc's own
-extern "C" {
-void* __libc_malloc(std::size_t size) noexcept;
-void* __libc_calloc(std::size_t n, std::size_t size) noexcept;
-void* __libc_realloc(void* p, std::size_t size) noexcept;
-void* __libc_memalign(std::size_t align, std::size_t size) noexcept;
-
-void* malloc(std::size_t size) noexcept {
-  count(g_malloc_calls);
-  return __libc_malloc(size);
-}
-void* calloc(std::size_t n, std::size_t size) noexcept {
-  count(g_malloc_calls);
-  return __libc_calloc(n, size);
-}
-void* realloc(void* p, std::size_t size) noexcept {
-  count(g_malloc_calls);
-  return __libc_realloc(p, size);
-}
-void* aligned_alloc(std::size_t align, std::size_t size) noexcept {
-  count(g_malloc_calls);
-  return __libc_memalign(align, size);
-}
-void* memalign(std::size_t align, std::size_t size) noexcept {
-  count(g_malloc_calls);
-  return __libc_memalign(align, size);
-}
-int posix_memalign(void** out, std::size_t align, std::size_t size) noexcept {
-  count(g_malloc_calls);
-  if (align < sizeof(void*) || (align & (align - 1)) != 0) return 22;  // EINVAL
-  void* p = __libc_memalign(align, size);
-  if (!p) return 12;  // ENOMEM
-  *out = p;
-  return 0;
-}
-}  // extern "C"
-#endif
 
 namespace prescient::compensate {
 namespace {
 
 using namespace testing;
-
-// allocations (operator new, malloc) while alive; traps at the first one when PRESCIENT_TRAP_ALLOCATION is set
-class AllocationCount {
- public:
-  AllocationCount() : trap_(std::getenv("PRESCIENT_TRAP_ALLOCATION") != nullptr) {
-    new0_ = g_new_calls.load();
-    malloc0_ = g_malloc_calls.load();
-    g_trap.store(trap_);
-  }
-  ~AllocationCount() { g_trap.store(false); }
-  AllocationCount(const AllocationCount&) = delete;
-  AllocationCount& operator=(const AllocationCount&) = delete;
-  long news() const { return g_new_calls.load() - new0_; }
-  long mallocs() const { return g_malloc_calls.load() - malloc0_; }
-  void stop() { g_trap.store(false); }
-
- private:
-  bool trap_;
-  long new0_ = 0, malloc0_ = 0;
-};
+using tests::AllocationCount;
+using tests::sink;
 
 TEST(CompensatorAllocation, TheCountersSeeAllocations) {
   // the counting itself works, or the zero deltas below mean nothing
   {
     AllocationCount c;
     auto* p = new double(3.0);
-    g_sink = p;
+    sink(p);
     std::vector<double> v(100, 1.0);
-    g_sink = v.data();
+    sink(v.data());
     delete p;
     EXPECT_EQ(c.news(), 2);
     c.stop();
     EXPECT_GT(v[3], 0.0);
   }
-#if PRESCIENT_COUNT_MALLOC
-  {
+  if (tests::counts_malloc()) {
     AllocationCount c;
     Eigen::VectorXd v = Eigen::VectorXd::Random(64);
-    g_sink = v.data();
+    sink(v.data());
     EXPECT_GE(c.mallocs(), 1);  // Eigen's heap goes through malloc
     c.stop();
     EXPECT_EQ(v.size(), 64);
   }
-#endif
 }
 
 // one motion of reach_up after a 1 s hold, then rest until 10,000 ticks are left after the warm-up; packets with

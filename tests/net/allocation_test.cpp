@@ -1,64 +1,28 @@
 // net/allocation_test.cpp: the link layer's per-packet calls (encode, decode with replay window, clock-sync fit,
 // jitter buffer push/pop, link draws) allocate nothing once built; HMAC's allocations are OpenSSL's, counted.
-// malloc and friends are interposed (glibc's __libc_* do the work), which also counts libstdc++'s operator new and
-// OpenSSL's own allocations; not under
-// AddressSanitizer, which owns malloc.
+// The counters: tests/counting_allocator.hpp; malloc and friends are interposed, which also counts operator new and
+// OpenSSL's own allocations; not under AddressSanitizer, which owns malloc.
 #include <gtest/gtest.h>
 
-#include <atomic>
 #include <cstddef>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <vector>
 
+#include "counting_allocator.hpp"
 #include "prescient/net/clock_sync.hpp"
 #include "prescient/net/command_packet.hpp"
 #include "prescient/net/jitter_buffer.hpp"
 #include "prescient/net/relay.hpp"
 
-#if defined(__SANITIZE_ADDRESS__)
-#define PRESCIENT_NET_COUNT_MALLOC 0
-#else
-#define PRESCIENT_NET_COUNT_MALLOC 1
-#endif
-
-namespace {
-std::atomic<long> g_mallocs{0};
-}  // namespace
-
-#if PRESCIENT_NET_COUNT_MALLOC
-extern "C" {
-void* __libc_malloc(std::size_t size) noexcept;
-void* __libc_calloc(std::size_t n, std::size_t size) noexcept;
-void* __libc_realloc(void* p, std::size_t size) noexcept;
-void* __libc_memalign(std::size_t align, std::size_t size) noexcept;
-void* malloc(std::size_t size) noexcept {
-  g_mallocs.fetch_add(1, std::memory_order_relaxed);
-  return __libc_malloc(size);
-}
-void* calloc(std::size_t n, std::size_t size) noexcept {
-  g_mallocs.fetch_add(1, std::memory_order_relaxed);
-  return __libc_calloc(n, size);
-}
-void* realloc(void* p, std::size_t size) noexcept {
-  g_mallocs.fetch_add(1, std::memory_order_relaxed);
-  return __libc_realloc(p, size);
-}
-void* aligned_alloc(std::size_t align, std::size_t size) noexcept {
-  g_mallocs.fetch_add(1, std::memory_order_relaxed);
-  return __libc_memalign(align, size);
-}
-}  // extern "C"
-#endif
-
 namespace prescient::net {
 namespace {
 
-long mallocs() { return g_mallocs.load(); }
+long mallocs() { return tests::malloc_calls(); }
 
 TEST(NetAllocation, CountingWorks) {
-  if (!PRESCIENT_NET_COUNT_MALLOC) GTEST_SKIP() << "not counted under AddressSanitizer";
+  if (!tests::counts_malloc()) GTEST_SKIP() << "not counted under AddressSanitizer";
   const long before = mallocs();
   void* volatile p = std::malloc(64);
   std::free(p);
@@ -66,7 +30,7 @@ TEST(NetAllocation, CountingWorks) {
 }
 
 TEST(NetAllocation, PacketsSyncJitterBufferAndLinkDrawsAllocateNothingPerPacket) {
-  if (!PRESCIENT_NET_COUNT_MALLOC) GTEST_SKIP() << "not counted under AddressSanitizer";
+  if (!tests::counts_malloc()) GTEST_SKIP() << "not counted under AddressSanitizer";
   HmacKey key("allocation test key");
   ReplayWindow window, state_window;
   std::array<std::uint8_t, kMaxStateBytes> buffer{};

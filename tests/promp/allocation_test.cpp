@@ -1,144 +1,34 @@
 // promp/allocation_test.cpp: the real-time path (condition, reset, mean_at/std_at with scratch) allocates nothing.
-//
-// Every global operator new/delete of this test executable is replaced by a counting one. Eigen does not allocate
-// through operator new (its aligned_malloc calls std::malloc), so outside the sanitizer builds malloc, calloc,
-// realloc and the aligned allocators are interposed too (glibc's __libc_* entry points do the work); under
-// AddressSanitizer, which owns malloc, only operator new is counted.
+// The counters: tests/counting_allocator.hpp (operator new always, malloc outside the sanitizer builds; Eigen's heap
+// goes through malloc).
 #include <gtest/gtest.h>
 
-#include <atomic>
 #include <cmath>
 #include <cstdint>
-#include <cstdlib>
 #include <new>
 #include <random>
 #include <vector>
 
+#include "counting_allocator.hpp"
 #include "prescient/promp/promp.hpp"
 #include "prescient/promp/recognition.hpp"
 #include "prescient/promp/task_library.hpp"
 #include "promp_test_util.hpp"
 
-#if defined(__SANITIZE_ADDRESS__)
-#define PRESCIENT_COUNT_MALLOC 0
-#else
-#define PRESCIENT_COUNT_MALLOC 1
-#endif
-
-namespace {
-
-std::atomic<long> g_new_calls{0};     // operator new, every variant
-std::atomic<long> g_malloc_calls{0};  // malloc and friends (when interposed)
-void* volatile g_sink = nullptr;      // keeps the compiler from eliding the allocations of the self-check
-
-void* counted_new(std::size_t size) {
-  g_new_calls.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void* counted_new_nothrow(std::size_t size) noexcept {
-  g_new_calls.fetch_add(1, std::memory_order_relaxed);
-  return std::malloc(size == 0 ? 1 : size);
-}
-void* counted_new_aligned(std::size_t size, std::align_val_t align) {
-  g_new_calls.fetch_add(1, std::memory_order_relaxed);
-  const auto a = static_cast<std::size_t>(align);
-  const std::size_t rounded = (size + a - 1) / a * a;  // aligned_alloc wants a multiple of the alignment
-  if (void* p = std::aligned_alloc(a, rounded == 0 ? a : rounded)) return p;
-  throw std::bad_alloc();
-}
-void* counted_new_aligned_nothrow(std::size_t size, std::align_val_t align) noexcept {
-  try {
-    return counted_new_aligned(size, align);
-  } catch (const std::bad_alloc&) {
-    return nullptr;
-  }
-}
-
-}  // namespace
-
-void* operator new(std::size_t size) { return counted_new(size); }
-void* operator new[](std::size_t size) { return counted_new(size); }
-void* operator new(std::size_t size, const std::nothrow_t&) noexcept { return counted_new_nothrow(size); }
-void* operator new[](std::size_t size, const std::nothrow_t&) noexcept { return counted_new_nothrow(size); }
-void* operator new(std::size_t size, std::align_val_t align) { return counted_new_aligned(size, align); }
-void* operator new[](std::size_t size, std::align_val_t align) { return counted_new_aligned(size, align); }
-void* operator new(std::size_t size, std::align_val_t align, const std::nothrow_t&) noexcept {
-  return counted_new_aligned_nothrow(size, align);
-}
-void* operator new[](std::size_t size, std::align_val_t align, const std::nothrow_t&) noexcept {
-  return counted_new_aligned_nothrow(size, align);
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
-void operator delete(void* p, const std::nothrow_t&) noexcept { std::free(p); }
-void operator delete[](void* p, const std::nothrow_t&) noexcept { std::free(p); }
-void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
-void operator delete(void* p, std::align_val_t, const std::nothrow_t&) noexcept { std::free(p); }
-void operator delete[](void* p, std::align_val_t, const std::nothrow_t&) noexcept { std::free(p); }
-
-#if PRESCIENT_COUNT_MALLOC
-// glibc's allocator under its internal names; free stays glibc's own
-extern "C" {
-void* __libc_malloc(std::size_t size) noexcept;
-void* __libc_calloc(std::size_t n, std::size_t size) noexcept;
-void* __libc_realloc(void* p, std::size_t size) noexcept;
-void* __libc_memalign(std::size_t align, std::size_t size) noexcept;
-
-void* malloc(std::size_t size) noexcept {
-  g_malloc_calls.fetch_add(1, std::memory_order_relaxed);
-  return __libc_malloc(size);
-}
-void* calloc(std::size_t n, std::size_t size) noexcept {
-  g_malloc_calls.fetch_add(1, std::memory_order_relaxed);
-  return __libc_calloc(n, size);
-}
-void* realloc(void* p, std::size_t size) noexcept {
-  g_malloc_calls.fetch_add(1, std::memory_order_relaxed);
-  return __libc_realloc(p, size);
-}
-void* aligned_alloc(std::size_t align, std::size_t size) noexcept {
-  g_malloc_calls.fetch_add(1, std::memory_order_relaxed);
-  return __libc_memalign(align, size);
-}
-void* memalign(std::size_t align, std::size_t size) noexcept {
-  g_malloc_calls.fetch_add(1, std::memory_order_relaxed);
-  return __libc_memalign(align, size);
-}
-int posix_memalign(void** out, std::size_t align, std::size_t size) noexcept {
-  g_malloc_calls.fetch_add(1, std::memory_order_relaxed);
-  if (align < sizeof(void*) || (align & (align - 1)) != 0) return 22;  // EINVAL
-  void* p = __libc_memalign(align, size);
-  if (!p) return 12;  // ENOMEM
-  *out = p;
-  return 0;
-}
-}  // extern "C"
-#endif
-
 namespace prescient::promp {
 namespace {
 
-// allocations (operator new, malloc) since construction
-struct AllocationCount {
-  long new0 = g_new_calls.load(), malloc0 = g_malloc_calls.load();
-  long news() const { return g_new_calls.load() - new0; }
-  long mallocs() const { return g_malloc_calls.load() - malloc0; }
-};
+using tests::AllocationCount;
+using tests::sink;
 
 TEST(Allocation, TheCountersSeeAllocations) {
   // the counting itself works, or the zero deltas below mean nothing
   {
     const AllocationCount count;
     auto* p = new double(3.0);
-    g_sink = p;
+    sink(p);
     auto* a = new double[10];
-    g_sink = a;
+    sink(a);
     delete p;
     delete[] a;
     EXPECT_EQ(count.news(), 2);
@@ -146,7 +36,7 @@ TEST(Allocation, TheCountersSeeAllocations) {
   {
     const AllocationCount count;
     std::vector<double> v(100, 1.0);
-    g_sink = v.data();
+    sink(v.data());
     EXPECT_EQ(count.news(), 1);
     EXPECT_GT(v[3], 0.0);
   }
@@ -156,26 +46,24 @@ TEST(Allocation, TheCountersSeeAllocations) {
     };
     const AllocationCount count;
     auto* w = new Wide;
-    g_sink = w;
+    sink(w);
     auto* n = new (std::nothrow) double;
-    g_sink = n;
+    sink(n);
     EXPECT_EQ(reinterpret_cast<std::uintptr_t>(w) % 64, 0u);
     delete w;
     delete n;
     EXPECT_EQ(count.news(), 2);
   }
-#if PRESCIENT_COUNT_MALLOC
-  {
+  if (tests::counts_malloc()) {
     const AllocationCount count;
     Eigen::VectorXd v = Eigen::VectorXd::Random(64);
     Eigen::MatrixXd m(30, 30);
     m.setZero();
-    g_sink = v.data();
-    g_sink = m.data();
+    sink(v.data());
+    sink(m.data());
     EXPECT_GE(count.mallocs(), 2);  // Eigen's heap goes through malloc
     EXPECT_GT(v.size() + m.size(), 0);
   }
-#endif
 }
 
 TEST(Allocation, ConditioningTwentySignalsTenThousandTimesAllocatesNothing) {

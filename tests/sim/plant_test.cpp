@@ -4,7 +4,6 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -12,30 +11,13 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
-#include <new>
 #include <numbers>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "counting_allocator.hpp"
 #include "sim/sim_test_util.hpp"
-
-// counts every operator new of the test binary, so a test can check that the control-loop calls do not allocate.
-// Not under AddressSanitizer, which replaces all the operator new/delete variants itself (mixing would mismatch).
-namespace {
-std::atomic<long> g_allocations{0};
-}  // namespace
-
-#if !defined(__SANITIZE_ADDRESS__)
-#define PRESCIENT_COUNTS_ALLOCATIONS 1
-void* operator new(std::size_t size) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* memory = std::malloc(size == 0 ? 1 : size)) return memory;
-  throw std::bad_alloc();
-}
-void operator delete(void* memory) noexcept { std::free(memory); }
-void operator delete(void* memory, std::size_t) noexcept { std::free(memory); }
-#endif
 
 namespace prescient::sim {
 namespace {
@@ -249,14 +231,12 @@ TEST(Plant, FeetCarryTheRobotsWeightAtHome) {
               right.force_world_n.z(), weight_n);
 }
 
+// the counters: tests/counting_allocator.hpp (operator new always, malloc outside the sanitizer builds)
 TEST(Plant, ControlLoopCallsDoNotAllocate) {
-#if !defined(PRESCIENT_COUNTS_ALLOCATIONS)
-  GTEST_SKIP() << "operator new is not counted under AddressSanitizer";
-#endif
   Plant plant(kModelPath);
   JointVector target = plant.home_joint_positions_rad();
   double sink = 0.0;
-  const long before = g_allocations.load();
+  const tests::AllocationCount count;
   for (int tick = 0; tick < 1000; ++tick) {  // 10 s of 10 ms ticks
     target(joint_index("l_elbow")) = 0.9 + 0.2 * std::sin(0.01 * tick);
     plant.set_joint_targets_rad(target);
@@ -265,7 +245,8 @@ TEST(Plant, ControlLoopCallsDoNotAllocate) {
     sink += plant.com_world_m().z() + plant.root_pose_world().position_world_m.z();
     sink += plant.foot_pose_world(Side::kLeft).rotation_world(2, 2) + plant.foot_contact(Side::kRight).normal_force_n;
   }
-  EXPECT_EQ(g_allocations.load() - before, 0);
+  EXPECT_EQ(count.news(), 0);
+  EXPECT_EQ(count.mallocs(), 0);  // MuJoCo's step works in its preallocated arena
   EXPECT_TRUE(std::isfinite(sink));
 }
 

@@ -9,8 +9,8 @@
 #include <limits>
 
 #include "prescient/sim/plant.hpp"
+#include "counting_allocator.hpp"
 #include "prescient/wbc/simulate.hpp"
-#include "wbc/allocation_counter.hpp"
 #include "wbc/wbc_test_util.hpp"
 
 namespace prescient::wbc {
@@ -181,8 +181,8 @@ TEST(WholeBodyController, TicksAllocateNothing) {
   ControlReference bad = reference;
   bad.waist_z_m = std::numeric_limits<double>::quiet_NaN();
   ASSERT_EQ(controller.step(reference), ControlStatus::kOk);
-  const long new_before = wbc_test_new_calls();
-  const long malloc_before = wbc_test_malloc_calls();
+  const long new_before = tests::new_calls();
+  const long malloc_before = tests::malloc_calls();
   int ok = 0;
   for (int i = 0; i < 1000; ++i) {
     // a moving reference: the hands circle, the waist bobs, so bounds and rows enter and leave the working set
@@ -193,11 +193,11 @@ TEST(WholeBodyController, TicksAllocateNothing) {
     ok += controller.step(reference) == ControlStatus::kOk ? 1 : 0;
   }
   controller.step(bad);
-  const long new_calls = wbc_test_new_calls() - new_before;
-  const long malloc_calls = wbc_test_malloc_calls() - malloc_before;
+  const long new_calls = tests::new_calls() - new_before;
+  const long malloc_calls = tests::malloc_calls() - malloc_before;
   EXPECT_EQ(ok, 1000);
   EXPECT_EQ(new_calls, 0);
-  if (wbc_test_counts_malloc()) {
+  if (tests::counts_malloc()) {
     EXPECT_EQ(malloc_calls, 0);  // Eigen allocates with malloc
   }
 }

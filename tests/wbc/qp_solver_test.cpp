@@ -3,97 +3,20 @@
 
 #include <Eigen/Dense>
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <limits>
-#include <new>
 #include <random>
 #include <string>
 #include <vector>
 
+#include "counting_allocator.hpp"
 #include "prescient/wbc/qp.hpp"
 #include "prescient/wbc/qp_bench.hpp"
 #include "prescient/wbc/qp_json.hpp"
 #include "sanitizers.hpp"
 #include "wbc/ipopt_reference.hpp"
-
-// ---------------------------------------------------------------------------------------------------------------
-// allocation counters: every global operator new, and (outside sanitizer builds, on glibc) every malloc, which is
-// what Eigen's aligned allocator calls
-namespace {
-std::atomic<long> g_new_calls{0};
-std::atomic<long> g_malloc_calls{0};
-}  // namespace
-
-void* operator new(std::size_t size) {
-  g_new_calls.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(size == 0 ? 1 : size)) {
-    return p;
-  }
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t size) {
-  g_new_calls.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(size == 0 ? 1 : size)) {
-    return p;
-  }
-  throw std::bad_alloc();
-}
-void* operator new(std::size_t size, const std::nothrow_t&) noexcept {
-  g_new_calls.fetch_add(1, std::memory_order_relaxed);
-  return std::malloc(size == 0 ? 1 : size);
-}
-void* operator new[](std::size_t size, const std::nothrow_t&) noexcept {
-  g_new_calls.fetch_add(1, std::memory_order_relaxed);
-  return std::malloc(size == 0 ? 1 : size);
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
-void operator delete(void* p, const std::nothrow_t&) noexcept { std::free(p); }
-void operator delete[](void* p, const std::nothrow_t&) noexcept { std::free(p); }
-
-#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
-#define PRESCIENT_QP_TEST_SANITIZED 1
-#endif
-
-#if defined(__GLIBC__) && !defined(PRESCIENT_QP_TEST_SANITIZED)
-#define PRESCIENT_QP_TEST_COUNTS_MALLOC 1
-// glibc's allocator under its internal names: these wrappers count and forward, replacing malloc process-wide
-extern "C" {
-void* __libc_malloc(std::size_t size) noexcept;
-void* __libc_calloc(std::size_t count, std::size_t size) noexcept;
-void* __libc_realloc(void* p, std::size_t size) noexcept;
-void __libc_free(void* p) noexcept;
-void* malloc(std::size_t size) noexcept {
-  g_malloc_calls.fetch_add(1, std::memory_order_relaxed);
-  return __libc_malloc(size);
-}
-void* calloc(std::size_t count, std::size_t size) noexcept {
-  g_malloc_calls.fetch_add(1, std::memory_order_relaxed);
-  return __libc_calloc(count, size);
-}
-void* realloc(void* p, std::size_t size) noexcept {
-  g_malloc_calls.fetch_add(1, std::memory_order_relaxed);
-  return __libc_realloc(p, size);
-}
-void free(void* p) noexcept { __libc_free(p); }
-}
-#endif
-
-// the counters, for the allocation tests of the other files of this executable (allocation_counter.hpp)
-long wbc_test_new_calls() { return g_new_calls.load(); }
-long wbc_test_malloc_calls() { return g_malloc_calls.load(); }
-bool wbc_test_counts_malloc() {
-#if defined(PRESCIENT_QP_TEST_COUNTS_MALLOC)
-  return true;
-#else
-  return false;
-#endif
-}
 
 namespace prescient::wbc {
 namespace {
@@ -539,8 +462,8 @@ TEST(QpSolver, SolvesOfOneSizeAllocateNothingAfterTheFirst) {
   ASSERT_EQ(solve_qp(sequence[0], cold_options, ws, r), QpStatus::kOptimal);
   QpProblem broken = sequence[1];
   broken.lb(10) = broken.ub(10) + 1.0;
-  const long new_before = g_new_calls.load();
-  const long malloc_before = g_malloc_calls.load();
+  const long new_before = tests::new_calls();
+  const long malloc_before = tests::malloc_calls();
   int optimal = 0;
   for (const QpProblem& p : sequence) {
     optimal += solve_qp(p, warm_options, ws, r) == QpStatus::kOptimal ? 1 : 0;
@@ -548,15 +471,13 @@ TEST(QpSolver, SolvesOfOneSizeAllocateNothingAfterTheFirst) {
   }
   // failures take the same path: they must not allocate either
   solve_qp(broken, warm_options, ws, r);
-  const long new_calls = g_new_calls.load() - new_before;
-  const long malloc_calls = g_malloc_calls.load() - malloc_before;
+  const long new_calls = tests::new_calls() - new_before;
+  const long malloc_calls = tests::malloc_calls() - malloc_before;
   EXPECT_EQ(optimal, 2 * static_cast<int>(sequence.size()));
   EXPECT_EQ(new_calls, 0);
-#if defined(PRESCIENT_QP_TEST_COUNTS_MALLOC)
-  EXPECT_EQ(malloc_calls, 0);  // Eigen allocates with malloc, not operator new
-#else
-  (void)malloc_calls;
-#endif
+  if (tests::counts_malloc()) {
+    EXPECT_EQ(malloc_calls, 0);  // Eigen allocates with malloc, not operator new
+  }
 }
 
 // ---------------------------------------------------------------------------------------------------------------
