@@ -6,8 +6,10 @@
 
 #include "commands.hpp"
 #include "prescient/core/error.hpp"
+#include "prescient/runtime/process.hpp"
 
 int main(int argc, char** argv) {
+  prescient::runtime::follow_parent_death();  // started by `prescient demo`: stop when it dies
   CLI::App app{
       "prescient: prescient teleoperation of humanoid robots (Penco, Mouret, Ivaldi, Humanoids 2023).\n"
       "The robot executes the operator's commands before it receives them: ProMPs learned per task recognise\n"

@@ -4,10 +4,13 @@
 #include <fcntl.h>
 #include <signal.h>
 #include <spawn.h>
+#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <cerrno>
+#include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <system_error>
 #include <thread>
@@ -15,6 +18,10 @@
 extern char** environ;
 
 namespace prescient::runtime {
+
+namespace {
+constexpr const char* kParentPidVariable = "PRESCIENT_PARENT_PID";
+}  // namespace
 
 ChildProcess::ChildProcess(const std::string& program, const std::vector<std::string>& args,
                            const std::string& log_path)
@@ -27,7 +34,15 @@ ChildProcess::ChildProcess(const std::string& program, const std::vector<std::st
   std::vector<char*> argv;
   for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
   argv.push_back(nullptr);
-  const int rc = posix_spawn(&pid_, program.c_str(), &actions, nullptr, argv.data(), environ);
+  // this environment, with PRESCIENT_PARENT_PID (ours) for the child's follow_parent_death
+  std::string parent = std::string(kParentPidVariable) + "=" + std::to_string(::getpid());
+  std::vector<char*> env;
+  const std::size_t prefix = std::strlen(kParentPidVariable) + 1;
+  for (char** e = environ; e != nullptr && *e != nullptr; ++e)
+    if (std::strncmp(*e, parent.c_str(), prefix) != 0) env.push_back(*e);
+  env.push_back(parent.data());
+  env.push_back(nullptr);
+  const int rc = posix_spawn(&pid_, program.c_str(), &actions, nullptr, argv.data(), env.data());
   posix_spawn_file_actions_destroy(&actions);
   if (rc != 0) throw std::system_error(rc, std::generic_category(), "spawn " + program);
 }
@@ -84,5 +99,18 @@ int ChildProcess::stop(std::chrono::milliseconds grace) {
 }
 
 std::string self_executable() { return std::filesystem::read_symlink("/proc/self/exe").string(); }
+
+bool follow_parent_death() {
+  const char* value = std::getenv(kParentPidVariable);
+  if (value == nullptr) return false;
+  char* end = nullptr;
+  const long parent = std::strtol(value, &end, 10);
+  const bool is_pid = end != value && *end == '\0' && parent > 1;
+  ::unsetenv(kParentPidVariable);  // for this process only: its own children have another parent
+  if (!is_pid) return false;
+  if (::prctl(PR_SET_PDEATHSIG, SIGINT) != 0) return false;
+  if (::getppid() != static_cast<pid_t>(parent)) ::raise(SIGINT);  // it died before the prctl
+  return true;
+}
 
 }  // namespace prescient::runtime

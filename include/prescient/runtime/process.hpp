@@ -1,6 +1,7 @@
 // runtime/process.hpp: a child process of the demo (the operator, relay and robot are separate processes talking
 // over UDP, as on real hardware): spawned with posix_spawn, its stdout and stderr into a log file, stopped with
-// SIGINT (each process writes its report on SIGINT) and killed only when it does not stop in time.
+// SIGINT (each process writes its report on SIGINT) and killed only when it does not stop in time; it is sent
+// SIGINT when the demo dies (follow_parent_death).
 #pragma once
 
 #include <sys/types.h>
@@ -39,5 +40,13 @@ class ChildProcess {
 
 // the path of this executable (/proc/self/exe), to start its own subcommands
 std::string self_executable();
+
+// called first thing by a process that ChildProcess may have started (the prescient tool's main): when the
+// environment names its parent (PRESCIENT_PARENT_PID, set by ChildProcess), asks the kernel for SIGINT when that
+// parent dies, however it dies (a SIGKILLed `prescient demo` no longer leaves its operator, relay and robot
+// running), and sends itself SIGINT at once when the parent is already gone. The kernel signals when the thread
+// that spawned the child exits: spawn children from a thread that outlives them (the demo spawns from its main
+// thread). Returns whether it armed the signal.
+bool follow_parent_death();
 
 }  // namespace prescient::runtime
