@@ -336,21 +336,13 @@ ControlStatus WholeBodyController::step(const ControlReference& ref) {
   const Eigen::Vector2d lo = support_.min_xy_m.array() + config_.support_margin_m;
   const Eigen::Vector2d hi = support_.max_xy_m.array() - config_.support_margin_m;
   const Eigen::Vector2d com_target = ref.com_xy_m.cwiseMax(lo).cwiseMin(hi);
-  Eigen::Vector2d com_rate = Eigen::Vector2d::Zero();
-  const double a_max = config_.max_com_acceleration_m_s2;
+  // shaped per axis (the support polygon's box is per axis too), the hands' shaping in 1-D
+  Eigen::Vector2d com_rate;
   for (int axis = 0; axis < 2; ++axis) {
-    const double e = com_target(axis) - com(axis);
-    double feedback = k * e;
-    if (a_max > 0.0) {
-      const double stoppable = std::sqrt(2.0 * a_max * std::abs(e));  // the speed that can stop within |e|
-      feedback = std::clamp(feedback, -stoppable, stoppable);
-    }
-    com_rate(axis) = ref.com_xy_m_s(axis) + feedback;
-  }
-  com_rate = com_rate.cwiseMax(-config_.max_com_speed_m_s).cwiseMin(config_.max_com_speed_m_s);
-  if (a_max > 0.0) {
-    const Eigen::Vector2d change = (com_rate - s.com_rate).cwiseMax(-a_max * dt).cwiseMin(a_max * dt);
-    com_rate = s.com_rate + change;
+    using V1 = Eigen::Matrix<double, 1, 1>;
+    com_rate(axis) = shaped_rate(V1(ref.com_xy_m_s(axis)), V1(com_target(axis) - com(axis)), k,
+                                 config_.max_com_speed_m_s, config_.max_com_acceleration_m_s2, dt,
+                                 V1(s.com_rate(axis)))(0);
   }
   for (int axis = 0; axis < 2; ++axis) {
     p.A.row(kRowCom + axis) = s.jac_com.row(axis);
