@@ -242,6 +242,14 @@ if(PRESCIENT_BUILD_TESTS)
   set_tests_properties(cli.clock_sync_help PROPERTIES PASS_REGULAR_EXPRESSION "--drift-ppm")
   add_test(NAME cli.relay_refuses_bad_outage COMMAND prescient_cli relay --to-robot 127.0.0.1:9 --outage 3)
   set_tests_properties(cli.relay_refuses_bad_outage PROPERTIES WILL_FAIL TRUE)
+  # address options refused with the option's name (one parser for every subcommand, options.hpp)
+  add_test(NAME cli.relay_refuses_port_zero COMMAND prescient_cli relay --to-robot 127.0.0.1:0)
+  set_tests_properties(cli.relay_refuses_port_zero PROPERTIES
+                       PASS_REGULAR_EXPRESSION "--to-robot: expected an IPv4 address and port a.b.c.d:PORT \\(port 1..65535\\)")
+  add_test(NAME cli.robot_refuses_bad_listen COMMAND prescient_cli robot --listen 127.0.0.1:99999
+           --train "${PRESCIENT_DATA_DIR}/generated/multiple_tasks/train/robot")
+  set_tests_properties(cli.robot_refuses_bad_listen PROPERTIES
+                       PASS_REGULAR_EXPRESSION "--listen: expected an IPv4 address and port a.b.c.d:PORT, got .127.0.0.1:99999.")
   # the whole-body controller on the MuJoCo robot: a 4.5 s generated motion, its QPs re-solved by qp-solve
   add_test(NAME cli.sim COMMAND prescient_cli sim
            --references "${PRESCIENT_DATA_DIR}/generated/multiple_tasks/test/robot/box_place_container/p1.csv"

@@ -11,6 +11,7 @@
 #include <thread>
 
 #include "commands.hpp"
+#include "options.hpp"
 #include "prescient/core/error.hpp"
 #include "prescient/net/clock_sync.hpp"
 
@@ -62,8 +63,7 @@ void register_clock_sync(CLI::App& app) {
     std::optional<net::HmacKey> key;
     if (!a->key_file.empty()) key.emplace(net::load_hmac_key(a->key_file));
     net::HmacKey* key_ptr = key ? &*key : nullptr;
-    std::optional<net::Endpoint> local = net::parse_endpoint(a->bind);
-    if (!local) throw core::InputError("--bind", "expected a.b.c.d:PORT, got '" + a->bind + "'");
+    net::Endpoint local = endpoint_option("--bind", a->bind);
     struct sigaction action {};
     action.sa_handler = on_sync_stop;
     sigemptyset(&action.sa_mask);
@@ -71,18 +71,17 @@ void register_clock_sync(CLI::App& app) {
     sigaction(SIGTERM, &action, nullptr);
     net::SteadyClock steady;
     if (a->serve_port >= 0) {
-      local->port = static_cast<std::uint16_t>(a->serve_port);
-      net::UdpSocket socket(*local);
+      local.port = static_cast<std::uint16_t>(a->serve_port);
+      net::UdpSocket socket(local);
       std::fprintf(stderr, "clock-sync: serving on %s%s\n", socket.local_endpoint().to_string().c_str(),
                    key_ptr ? " (HMAC)" : "");
       const std::uint64_t answered = net::serve_clock_sync(socket, steady, key_ptr, g_sync_stop);
       std::printf("answered=%llu\n", static_cast<unsigned long long>(answered));
       return;
     }
-    const std::optional<net::Endpoint> server = net::parse_endpoint(a->to);
-    if (!server || server->port == 0) throw core::InputError("--to", "expected a.b.c.d:PORT, got '" + a->to + "'");
+    const net::Endpoint server = endpoint_option("--to", a->to, true);
     net::SkewedClock clock(steady, std::llround(a->offset_s * 1e9), a->drift_ppm);
-    net::UdpSocket socket(*local);
+    net::UdpSocket socket(local);
     net::ClockSyncClient client(clock, key_ptr);
     const auto period = std::chrono::nanoseconds(std::llround(1e9 / a->rate_hz));
     const auto start = std::chrono::steady_clock::now();
@@ -96,7 +95,7 @@ void register_clock_sync(CLI::App& app) {
     const auto duration = std::chrono::duration<double>(a->duration_s);
     while (!g_sync_stop.load() && std::chrono::steady_clock::now() - start < duration) {
       ++exchanges;
-      if (client.exchange(socket, *server, std::chrono::milliseconds(500))) ++samples;
+      if (client.exchange(socket, server, std::chrono::milliseconds(500))) ++samples;
       if (std::chrono::steady_clock::now() >= next_print && samples > 0) {
         next_print += std::chrono::seconds(1);
         const net::ClockMapping& m = client.mapping();
@@ -109,7 +108,7 @@ void register_clock_sync(CLI::App& app) {
       next += period;
       std::this_thread::sleep_until(next);
     }
-    if (samples == 0) throw std::runtime_error("clock-sync: no answer from " + server->to_string());
+    if (samples == 0) throw std::runtime_error("clock-sync: no answer from " + server.to_string());
     const net::ClockMapping& m = client.mapping();
     std::printf("exchanges=%d\nsamples=%d\nrejected=%llu\noffset_s=%.9f\ndrift_ppm=%.3f\nmin_delay_ms=%.4f\n"
                 "residual_rms_ms=%.4f\nerror_vs_injected_ms=%.4f\n",

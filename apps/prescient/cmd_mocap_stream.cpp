@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "commands.hpp"
+#include "options.hpp"
 #include "prescient/core/csv.hpp"
 #include "prescient/core/error.hpp"
 #include "prescient/core/xsens.hpp"
@@ -42,12 +43,6 @@ void install_stop_handler() {
 // a monotonic time [s]
 double monotonic_s() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
-
-net::Endpoint endpoint_option(const std::string& option, const std::string& text) {
-  const std::optional<net::Endpoint> endpoint = net::parse_endpoint(text);
-  if (!endpoint) throw core::InputError(option, "expected an IPv4 address and port a.b.c.d:port, got '" + text + "'");
-  return *endpoint;
 }
 
 // the received frames as "time,sample_counter,time_code_ms,<segment columns>[,<joint columns>][,com_x..]"; time is

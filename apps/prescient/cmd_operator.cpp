@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "commands.hpp"
+#include "options.hpp"
 #include "prescient/core/dataset.hpp"
 #include "prescient/core/error.hpp"
 #include "prescient/net/hmac.hpp"
@@ -28,15 +29,6 @@ namespace {
 std::atomic<bool> g_operator_stop{false};
 
 void on_operator_stop(int) { g_operator_stop.store(true); }
-
-net::Endpoint address_option(const std::string& option, const std::string& text, bool port_required) {
-  const std::optional<net::Endpoint> e = net::parse_endpoint(text);
-  if (!e || (port_required && e->port == 0)) {
-    throw core::InputError(option, "expected a.b.c.d:PORT" + std::string(port_required ? " (port 1..65535)" : "") +
-                                       ", got '" + text + "'");
-  }
-  return *e;
-}
 
 }  // namespace
 
@@ -135,8 +127,8 @@ void register_operator(CLI::App& app) {
   (void)live;
   cmd->callback([a] {
     runtime::OperatorConfig config;
-    config.relay = address_option("--relay", a->relay, true);
-    config.listen = address_option("--listen", a->listen, false);
+    config.relay = endpoint_option("--relay", a->relay, true);
+    config.listen = endpoint_option("--listen", a->listen, false);
     config.tail_s = a->tail_s;
     config.jitter_buffer_s = a->jitter_buffer_s;
     config.backward_delay_s = a->backward_delay_s;
@@ -150,7 +142,7 @@ void register_operator(CLI::App& app) {
     if (!a->mvn_listen.empty()) {
       if (!a->inputs.empty()) throw core::InputError("--mvn-listen", "give either datasets or --mvn-listen, not both");
       runtime::LiveMvnConfig lc;
-      lc.listen = address_option("--mvn-listen", a->mvn_listen, false);
+      lc.listen = endpoint_option("--mvn-listen", a->mvn_listen, false);
       lc.duration_s = a->live_duration_s;
       lc.timeout_s = a->mvn_timeout_s;
       config.live = lc;

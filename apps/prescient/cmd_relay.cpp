@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "commands.hpp"
+#include "options.hpp"
 #include "prescient/core/csv.hpp"
 #include "prescient/core/error.hpp"
 #include "prescient/net/relay.hpp"
@@ -22,22 +23,6 @@ namespace {
 std::atomic<bool> g_relay_stop{false};
 
 void on_relay_stop(int) { g_relay_stop.store(true); }
-
-// a listening address: "PORT" (on 127.0.0.1) or "a.b.c.d:PORT"; port 0 asks for an ephemeral port
-net::Endpoint listen_option(const std::string& option, const std::string& text) {
-  if (text.find(':') != std::string::npos) {
-    if (const std::optional<net::Endpoint> e = net::parse_endpoint(text)) return *e;
-  } else if (const std::optional<net::Endpoint> e = net::parse_endpoint("127.0.0.1:" + text)) {
-    return *e;
-  }
-  throw core::InputError(option, "expected PORT or a.b.c.d:PORT, got '" + text + "'");
-}
-
-net::Endpoint destination_option(const std::string& option, const std::string& text) {
-  const std::optional<net::Endpoint> e = net::parse_endpoint(text);
-  if (!e || e->port == 0) throw core::InputError(option, "expected a.b.c.d:PORT (port 1..65535), got '" + text + "'");
-  return *e;
-}
 
 // "START:LEN" in seconds, both finite and >= 0, LEN > 0
 net::Outage outage_option(const std::string& text) {
@@ -145,9 +130,9 @@ void register_relay(CLI::App& app) {
   cmd->callback([a] {
     net::RelayConfig config;
     config.listen_operator = listen_option("--listen-op", a->listen_op);
-    config.to_robot = destination_option("--to-robot", a->to_robot);
+    config.to_robot = endpoint_option("--to-robot", a->to_robot, true);
     config.listen_robot = listen_option("--listen-robot", a->listen_robot);
-    if (!a->to_op.empty()) config.to_operator = destination_option("--to-op", a->to_op);
+    if (!a->to_op.empty()) config.to_operator = endpoint_option("--to-op", a->to_op, true);
     config.link.forward_delay_s = a->tau_f_s;
     config.link.forward_jitter_s = a->sigma_s >= 0.0 ? a->sigma_s : 2.0 / 15.0 * a->tau_f_s;
     config.link.loss = a->loss;

@@ -81,15 +81,14 @@ void register_robot(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--out", a->out, "folder for robot_report.json and robot_log.csv")->capture_default_str();
   cmd->callback([a] {
-    const std::optional<net::Endpoint> listen = net::parse_endpoint(a->listen), peer = net::parse_endpoint(a->peer);
-    if (!listen) throw core::InputError("--listen", "expected a.b.c.d:PORT, got '" + a->listen + "'");
-    if (!peer) throw core::InputError("--peer", "expected a.b.c.d:PORT, got '" + a->peer + "'");
+    const net::Endpoint listen = endpoint_option("--listen", a->listen);
+    const net::Endpoint peer = endpoint_option("--peer", a->peer, true);
     if (a->library.empty() && a->train.empty()) throw CLI::ValidationError("robot", "give --library FILE or --train DATASET");
     const promp::TaskLibrary library =
         a->library.empty() ? promp::train(load_all(a->train, a->dataset), a->train_options) : promp::load_library(a->library);
     runtime::RobotNodeConfig cfg = a->node;
-    cfg.listen = *listen;
-    cfg.peer = *peer;
+    cfg.listen = listen;
+    cfg.peer = peer;
     cfg.compensate = !a->delayed;
     cfg.render = !a->no_render;
     cfg.compensator.backward_delay_s = a->backward_delay_s;
@@ -103,7 +102,7 @@ void register_robot(CLI::App& app) {
     sigaction(SIGINT, &action, nullptr);
     sigaction(SIGTERM, &action, nullptr);
     std::fprintf(stderr, "robot: %zu tasks, %d signals, listening on %s, sending to %s, %s\n", library.tasks.size(),
-                 library.n_signals(), node.local_endpoint().to_string().c_str(), peer->to_string().c_str(),
+                 library.n_signals(), node.local_endpoint().to_string().c_str(), peer.to_string().c_str(),
                  cfg.compensate ? "compensated" : "delayed (no compensation)");
     const runtime::RobotReport report = node.run(g_robot_stop, [](const runtime::RobotReport& r) {
       std::fprintf(stderr, "robot: %6.1f s, commands %llu, deadline misses %llu, frames %llu, tau_b %.3f s%s\n",

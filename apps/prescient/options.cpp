@@ -76,4 +76,22 @@ void add_recognition_options(CLI::App& cmd, promp::RecognitionOptions& recogniti
 
 std::string default_dataset() { return std::string(PRESCIENT_DATA_DIR) + "/putaside_box"; }
 
+net::Endpoint endpoint_option(const std::string& option, const std::string& text, bool port_required) {
+  const std::optional<net::Endpoint> e = net::parse_endpoint(text);
+  if (!e || (port_required && e->port == 0)) {
+    throw core::InputError(option, "expected an IPv4 address and port a.b.c.d:PORT" +
+                                       std::string(port_required ? " (port 1..65535)" : "") + ", got '" + text + "'");
+  }
+  return *e;
+}
+
+net::Endpoint listen_option(const std::string& option, const std::string& text) {
+  if (text.find(':') != std::string::npos) {
+    if (const std::optional<net::Endpoint> e = net::parse_endpoint(text)) return *e;
+  } else if (const std::optional<net::Endpoint> e = net::parse_endpoint("127.0.0.1:" + text)) {
+    return *e;
+  }
+  throw core::InputError(option, "expected PORT or a.b.c.d:PORT, got '" + text + "'");
+}
+
 }  // namespace prescient::cli

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "prescient/core/dataset.hpp"
+#include "prescient/net/udp_socket.hpp"
 #include "prescient/promp/recognition.hpp"
 #include "prescient/promp/task_library.hpp"
 
@@ -28,6 +29,12 @@ void add_recognition_options(CLI::App& cmd, promp::RecognitionOptions& recogniti
 
 // the shipped PutasideBox recordings
 std::string default_dataset();
+
+// an address option, "a.b.c.d:PORT"; port_required: port 0 (ephemeral) refused. Throws core::InputError naming
+// the option.
+net::Endpoint endpoint_option(const std::string& option, const std::string& text, bool port_required = false);
+// a listening address, "PORT" (on 127.0.0.1) or "a.b.c.d:PORT"; port 0 asks for an ephemeral port
+net::Endpoint listen_option(const std::string& option, const std::string& text);
 
 }  // namespace prescient::cli
 
