@@ -181,8 +181,7 @@ TEST(WholeBodyController, TicksAllocateNothing) {
   ControlReference bad = reference;
   bad.waist_z_m = std::numeric_limits<double>::quiet_NaN();
   ASSERT_EQ(controller.step(reference), ControlStatus::kOk);
-  const long new_before = tests::new_calls();
-  const long malloc_before = tests::malloc_calls();
+  const tests::AllocationCount count;
   int ok = 0;
   for (int i = 0; i < 1000; ++i) {
     // a moving reference: the hands circle, the waist bobs, so bounds and rows enter and leave the working set
@@ -193,8 +192,7 @@ TEST(WholeBodyController, TicksAllocateNothing) {
     ok += controller.step(reference) == ControlStatus::kOk ? 1 : 0;
   }
   controller.step(bad);
-  const long new_calls = tests::new_calls() - new_before;
-  const long malloc_calls = tests::malloc_calls() - malloc_before;
+  const long new_calls = count.news(), malloc_calls = count.mallocs();
   EXPECT_EQ(ok, 1000);
   EXPECT_EQ(new_calls, 0);
   if (tests::counts_malloc()) {

@@ -462,8 +462,7 @@ TEST(QpSolver, SolvesOfOneSizeAllocateNothingAfterTheFirst) {
   ASSERT_EQ(solve_qp(sequence[0], cold_options, ws, r), QpStatus::kOptimal);
   QpProblem broken = sequence[1];
   broken.lb(10) = broken.ub(10) + 1.0;
-  const long new_before = tests::new_calls();
-  const long malloc_before = tests::malloc_calls();
+  const tests::AllocationCount count;
   int optimal = 0;
   for (const QpProblem& p : sequence) {
     optimal += solve_qp(p, warm_options, ws, r) == QpStatus::kOptimal ? 1 : 0;
@@ -471,8 +470,7 @@ TEST(QpSolver, SolvesOfOneSizeAllocateNothingAfterTheFirst) {
   }
   // failures take the same path: they must not allocate either
   solve_qp(broken, warm_options, ws, r);
-  const long new_calls = tests::new_calls() - new_before;
-  const long malloc_calls = tests::malloc_calls() - malloc_before;
+  const long new_calls = count.news(), malloc_calls = count.mallocs();
   EXPECT_EQ(optimal, 2 * static_cast<int>(sequence.size()));
   EXPECT_EQ(new_calls, 0);
   if (tests::counts_malloc()) {
