@@ -8,6 +8,7 @@
 #include "prescient/core/dataset.hpp"
 #include "prescient/promp/recognition.hpp"
 #include "prescient/promp/task_library.hpp"
+#include "sanitizers.hpp"
 
 namespace prescient::generate {
 namespace {
@@ -45,11 +46,8 @@ TEST(GeneratedRecognition, NineTasksAreRecognisedWithinASecondOfTheOnset) {
   ASSERT_EQ(test.size(), 41u);
   const promp::TaskLibrary library = promp::train(train, {});
   ASSERT_EQ(library.tasks.size(), 9u);
-#if defined(__SANITIZE_ADDRESS__)
-  const int stride = 4;  // a quarter of the motions under the sanitizers: the same code, ten times slower
-#else
-  const int stride = 1;
-#endif
+  // a quarter of the motions under the sanitizers: the same code, ten times slower
+  const int stride = tests::kSanitized ? 4 : 1;
   const double at_1s = accuracy(library, test, 1.0, stride);
   testing::report("recognition_accuracy_onset_plus_1s", at_1s);
   EXPECT_GE(at_1s, 0.95);

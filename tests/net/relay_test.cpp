@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "net_test_util.hpp"
+#include "sanitizers.hpp"
 #include "prescient/net/clock_sync.hpp"
 #include "prescient/net/command_packet.hpp"
 
@@ -86,11 +87,7 @@ using testing::kMs;
 
 // the median lateness a loopback delivery may show: about 0.2 ms measured in a release build on this shared
 // 2-core machine; the sanitizers slow every thread (measured median 3.5 ms with a parallel build running)
-#if defined(__SANITIZE_ADDRESS__)
-constexpr double kLatenessBound_s = 15e-3;
-#else
-constexpr double kLatenessBound_s = 1e-3;
-#endif
+constexpr double kLatenessBound_s = tests::kSanitized ? 15e-3 : 1e-3;
 
 TEST(RelayLoopback, ForwardDelaysLossAndDuplicatesMatchTheConfiguration) {
   SteadyClock clock;

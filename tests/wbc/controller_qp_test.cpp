@@ -8,16 +8,13 @@
 
 #include "prescient/wbc/bench_controller.hpp"
 #include "prescient/wbc/qp_json.hpp"
+#include "sanitizers.hpp"
 #include "wbc/ipopt_reference.hpp"
 
 namespace prescient::wbc {
 namespace {
 
-#if defined(__SANITIZE_ADDRESS__)
-constexpr int kStride = 8;  // instrumented builds compare every 8th tick with Ipopt
-#else
-constexpr int kStride = 1;
-#endif
+constexpr int kStride = tests::kSanitized ? 8 : 1;  // instrumented builds compare every 8th tick with Ipopt
 
 double percentile(std::vector<double> v, double q) {
   std::sort(v.begin(), v.end());
