@@ -24,6 +24,28 @@ export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
 ctest --test-dir build-asan --output-on-failure --no-tests=error -j"$jobs" -E '^QpBench\.'
 echo "== sanitizer tests done at $((SECONDS / 60)) min"
 
+echo "== engine package (a tree configured without MuJoCo, GStreamer and EGL; installed; a project built on it)"
+# hidden from this configure: MuJoCo's CMake package, every pkg-config module (GStreamer, OSMesa, Ipopt) and the
+# EGL headers; the engine must build and pass its tests, and the modules that need them be switched off, not fail
+engine_log=$(mktemp)
+PKG_CONFIG_LIBDIR=/nonexistent cmake -S . -B build-engine -G Ninja -DCMAKE_BUILD_TYPE=Release -DCMAKE_UNITY_BUILD=ON \
+  -DCMAKE_CXX_FLAGS_RELEASE="-O1" -DPRESCIENT_WERROR=ON -DPRESCIENT_BUILD_TESTS=ON -DPRESCIENT_LSTM=OFF \
+  -DCMAKE_DISABLE_FIND_PACKAGE_mujoco=ON -DPRESCIENT_EGL_INCLUDE_DIR=/nonexistent >"$engine_log"
+for off in sim video runtime; do
+  grep -q "module $off OFF" "$engine_log" || { cat "$engine_log"; echo "engine tree: module $off not switched off"; exit 1; }
+done
+cmake --build build-engine -j"$jobs" --target prescient_engine test_core test_promp test_compensate
+for t in core promp compensate; do ./build-engine/test_$t --gtest_brief=1; done
+prefix=$(mktemp -d)
+cmake --install build-engine --component engine --prefix "$prefix" >/dev/null
+cmake -S examples/engine_consumer -B "$prefix/consumer" -G Ninja -DCMAKE_PREFIX_PATH="$prefix" >/dev/null
+cmake --build "$prefix/consumer"
+./build/prescient train data/putaside_box -o "$prefix/model.json" >/dev/null
+"$prefix/consumer/engine_consumer" "$prefix/model.json" | tee "$prefix/consumer.txt"
+grep -q "compensated" "$prefix/consumer.txt" || { echo "engine_consumer: the compensator never compensated"; exit 1; }
+rm -rf "$prefix" "$engine_log"
+echo "== engine package done at $((SECONDS / 60)) min"
+
 echo "== benchmark smoke run"
 ./build/prescient bench --quick >/dev/null
 echo "all tests passed (release and sanitizers) in $((SECONDS / 60)) min"

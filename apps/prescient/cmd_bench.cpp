@@ -6,7 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
-#include "prescient/core/csv.hpp"
+#include "prescient/io/csv.hpp"
 #include "prescient/eval/bench.hpp"
 #include "prescient/eval/bench_compensate.hpp"
 #include "prescient/net/bench.hpp"

@@ -7,7 +7,7 @@
 
 #include "commands.hpp"
 #include "options.hpp"
-#include "prescient/core/csv.hpp"
+#include "prescient/io/csv.hpp"
 #include "prescient/eval/compensation.hpp"
 #include "prescient/eval/plot.hpp"
 #include "prescient/eval/prediction.hpp"
@@ -66,8 +66,8 @@ std::vector<core::Motion> load_robot_references(const std::vector<std::string>& 
   std::vector<core::Motion> all;
   for (const std::string& p : paths) {
     std::vector<core::Motion> m = load_all({p}, args);
-    if (core::detect_format(std::filesystem::path(m.front().trajectory.source).parent_path()) ==
-        core::DatasetFormat::kXsens) {
+    if (io::detect_format(std::filesystem::path(m.front().trajectory.source).parent_path()) ==
+        io::DatasetFormat::kXsens) {
       std::fprintf(stderr, "eval compensation: %s holds Xsens recordings: retargeted to the robot first\n", p.c_str());
       m = retarget::load_retargeted_dataset(retarget::make_retarget_model(retarget::load_default_robot_home()), p,
                                             args.load_options());

@@ -8,7 +8,7 @@
 
 #include "commands.hpp"
 #include "options.hpp"
-#include "prescient/core/csv.hpp"
+#include "prescient/io/csv.hpp"
 #if PRESCIENT_HAVE_LSTM
 #include "prescient/lstm/comparison.hpp"
 #endif

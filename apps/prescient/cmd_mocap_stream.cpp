@@ -13,9 +13,9 @@
 
 #include "commands.hpp"
 #include "options.hpp"
-#include "prescient/core/csv.hpp"
+#include "prescient/io/csv.hpp"
 #include "prescient/core/error.hpp"
-#include "prescient/core/xsens.hpp"
+#include "prescient/io/xsens.hpp"
 #include "prescient/mocap/mvn_protocol.hpp"
 #include "prescient/mocap/mvn_receiver.hpp"
 #include "prescient/mocap/recording.hpp"
@@ -57,12 +57,12 @@ core::Trajectory frames_to_trajectory(const std::string& path, const std::vector
   };
   add("sample_counter", "1");
   add("time_code_ms", "ms");
-  for (const std::string_view segment : core::kXsensSegments) {
+  for (const std::string_view segment : io::kXsensSegments) {
     for (const char* suffix : {"_x", "_y", "_z"}) add(std::string(segment) + suffix, "m");
     for (const char* suffix : {"_qw", "_qx", "_qy", "_qz"}) add(std::string(segment) + suffix, "1");
   }
   if (config.expect_joint_angles) {
-    for (const std::string_view joint : core::kXsensJoints) {
+    for (const std::string_view joint : io::kXsensJoints) {
       for (const char* suffix : {"_x", "_y", "_z"}) add(std::string(joint) + suffix, "deg");
     }
   }
@@ -275,7 +275,7 @@ void register_mocap_receive(CLI::App& app) {
     print_receiver_counts(receiver.counts(), first_s >= 0.0 ? last_s - first_s : 0.0);
     if (!a->out.empty()) {
       if (frames.empty()) throw core::InputError(a->out, "no frame received, nothing written");
-      core::write_csv(a->out, frames_to_trajectory(a->out, frames, receive_s, config));
+      io::write_csv(a->out, frames_to_trajectory(a->out, frames, receive_s, config));
       std::fprintf(stderr, "wrote %s (%zu frames)\n", a->out.c_str(), frames.size());
     }
   });

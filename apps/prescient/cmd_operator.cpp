@@ -15,7 +15,7 @@
 
 #include "commands.hpp"
 #include "options.hpp"
-#include "prescient/core/dataset.hpp"
+#include "prescient/io/dataset.hpp"
 #include "prescient/core/error.hpp"
 #include "prescient/net/hmac.hpp"
 #include "prescient/net/udp_socket.hpp"
@@ -149,7 +149,7 @@ void register_operator(CLI::App& app) {
     } else {
       if (a->inputs.empty()) throw core::InputError("operator", "no input: give datasets or --mvn-listen");
       std::vector<core::Motion> motions;
-      core::LoadOptions options;
+      io::LoadOptions options;
       options.rate_hz = a->rate_hz;
       const retarget::RetargetModel model =
           a->retarget ? retarget::make_retarget_model(retarget::load_default_robot_home()) : retarget::RetargetModel{};
@@ -157,7 +157,7 @@ void register_operator(CLI::App& app) {
         std::error_code ec;
         if (!std::filesystem::exists(input, ec)) throw core::InputError(input, "not found");
         std::vector<core::Motion> loaded = a->retarget ? retarget::load_retargeted_dataset(model, input, options)
-                                                       : core::load_dataset(input, options);
+                                                       : io::load_dataset(input, options);
         for (core::Motion& m : loaded) motions.push_back(std::move(m));
       }
       motions = runtime::select_motions(std::move(motions), a->motions, a->max_motions);

@@ -5,7 +5,7 @@
 
 #include "commands.hpp"
 #include "options.hpp"
-#include "prescient/core/csv.hpp"
+#include "prescient/io/csv.hpp"
 #include "prescient/core/error.hpp"
 #include "prescient/promp/model_io.hpp"
 
@@ -16,7 +16,7 @@ namespace {
 core::Trajectory load_input(const std::string& path, const DatasetArgs& dataset) {
   namespace fs = std::filesystem;
   if (!fs::is_regular_file(path)) throw core::InputError(path, "no such file");
-  for (const core::Motion& m : core::load_task_folder(fs::path(path).parent_path(), dataset.load_options()))
+  for (const core::Motion& m : io::load_task_folder(fs::path(path).parent_path(), dataset.load_options()))
     if (fs::equivalent(m.trajectory.source, path)) return m.trajectory;
   throw core::InputError(path, "not a recording of a known layout (a pN.csv of an Xsens or paper folder, or a "
                                "'time,...' CSV)");
@@ -80,7 +80,7 @@ void register_predict(CLI::App& app) {
       out.units.push_back(task.units[static_cast<std::size_t>(s)]);
       out.units.push_back(task.units[static_cast<std::size_t>(s)]);
     }
-    core::write_csv(a->out, out);
+    io::write_csv(a->out, out);
     std::printf("task=%s\nalpha=%.4f%s\nduration_s=%.3f\nphase=%.3f\nconfidence=%.3f\nobserved_s=%.3f\n",
                 task.name.c_str(), r.alpha, r.alpha_at_bound ? " (at the edge of the searched range)" : "",
                 r.duration_s, r.phase, r.confidence, t_last);

@@ -13,7 +13,7 @@
 
 #include "commands.hpp"
 #include "options.hpp"
-#include "prescient/core/csv.hpp"
+#include "prescient/io/csv.hpp"
 #include "prescient/core/error.hpp"
 #include "prescient/net/relay.hpp"
 

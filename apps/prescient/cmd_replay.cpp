@@ -5,7 +5,7 @@
 
 #include "commands.hpp"
 #include "options.hpp"
-#include "prescient/core/csv.hpp"
+#include "prescient/io/csv.hpp"
 #include "prescient/core/error.hpp"
 #include "prescient/eval/compensation.hpp"
 #include "prescient/promp/model_io.hpp"
@@ -42,7 +42,7 @@ void register_replay(CLI::App& app) {
     core::Trajectory motion;
     bool found = false;
     if (!fs::is_regular_file(a->input)) throw core::InputError(a->input, "no such file");
-    for (const core::Motion& m : core::load_task_folder(fs::path(a->input).parent_path(), a->dataset.load_options()))
+    for (const core::Motion& m : io::load_task_folder(fs::path(a->input).parent_path(), a->dataset.load_options()))
       if (fs::equivalent(m.trajectory.source, a->input)) motion = m.trajectory, found = true;
     if (!found) throw core::InputError(a->input, "not a recording of a known layout");
     motion = core::resample_uniform(core::select(motion, library.tasks.front().signals), 100.0);
@@ -55,7 +55,7 @@ void register_replay(CLI::App& app) {
     options.link.loss = a->loss;
     const compensate::Compensator compensator(library, options.config);
     const eval::ReplayLog log = eval::replay(compensator, motion, options);
-    core::write_csv(a->out, eval::to_trajectory(log));
+    io::write_csv(a->out, eval::to_trajectory(log));
     const eval::ReplayErrors e = eval::replay_errors(log);
     std::printf("task=%s alpha=%.3f compensated_from_s=%.2f packets: %llu received, %llu reordered\n", log.task.c_str(),
                 log.alpha, log.compensated_from_s, static_cast<unsigned long long>(log.stats.received),

@@ -7,8 +7,8 @@
 #include <vector>
 
 #include "commands.hpp"
-#include "prescient/core/csv.hpp"
-#include "prescient/core/dataset.hpp"
+#include "prescient/io/csv.hpp"
+#include "prescient/io/dataset.hpp"
 #include "prescient/core/error.hpp"
 #include "prescient/retarget/retarget.hpp"
 
@@ -20,7 +20,7 @@ namespace fs = std::filesystem;
 // the pN.csv files of a folder with the Xsens segment layout, sorted by N
 std::vector<std::pair<std::string, fs::path>> xsens_recordings(const fs::path& folder) {
   std::vector<std::pair<std::string, fs::path>> out;
-  if (core::detect_format(folder) != core::DatasetFormat::kXsens) {
+  if (io::detect_format(folder) != io::DatasetFormat::kXsens) {
     throw core::InputError(folder.string(), "not a folder of Xsens segment exports (pN.csv with 161 columns)");
   }
   for (const auto& entry : fs::directory_iterator(folder)) {
@@ -67,7 +67,7 @@ void register_retarget(CLI::App& app) {
     const retarget::RetargetModel model = retarget::make_retarget_model(retarget::load_default_robot_home());
     auto one = [&](const fs::path& in, const fs::path& out) {
       const core::Trajectory reference = retarget::retarget_recording(model, in, a->rate_hz);
-      core::write_csv(out, reference);
+      io::write_csv(out, reference);
       std::fprintf(stderr, "%s -> %s (%d samples, %.2f s)\n", in.string().c_str(), out.string().c_str(),
                    reference.n_samples(), reference.duration_s());
     };

@@ -10,10 +10,10 @@
 #include <vector>
 
 #include "commands.hpp"
-#include "prescient/core/csv.hpp"
-#include "prescient/core/dataset.hpp"
+#include "prescient/io/csv.hpp"
+#include "prescient/io/dataset.hpp"
 #include "prescient/core/error.hpp"
-#include "prescient/core/xsens.hpp"
+#include "prescient/io/xsens.hpp"
 #include "prescient/retarget/retarget.hpp"
 #include "prescient/sim/camera.hpp"
 #include "prescient/wbc/qp_json.hpp"
@@ -67,7 +67,7 @@ std::vector<NamedReference> retarget_folder(const fs::path& folder, const std::s
   std::vector<NamedReference> out;
   for (const auto& [id, path] : files) {
     out.push_back({label + "/" + std::to_string(id),
-                   retarget::retarget_trajectory(model, core::read_xsens_segments(path, rate_hz))});
+                   retarget::retarget_trajectory(model, io::read_xsens_segments(path, rate_hz))});
   }
   return out;
 }
@@ -77,22 +77,22 @@ std::vector<NamedReference> retarget_folder(const fs::path& folder, const std::s
 std::vector<NamedReference> load_references(const fs::path& path, double rate_hz) {
   std::error_code ec;
   if (fs::is_regular_file(path, ec)) {
-    if (first_line_starts_with_time(path)) return {{path.stem().string(), core::read_csv(path)}};
+    if (first_line_starts_with_time(path)) return {{path.stem().string(), io::read_csv(path)}};
     const fs::path folder = path.has_parent_path() ? path.parent_path() : fs::path(".");
     const std::string stem = path.stem().string();
-    const core::DatasetFormat format = core::detect_format(folder);
-    if (format == core::DatasetFormat::kXsens) {
+    const io::DatasetFormat format = io::detect_format(folder);
+    if (format == io::DatasetFormat::kXsens) {
       if (!is_recording_stem(stem, 'p')) throw core::InputError(path.string(), "an Xsens recording is a pN.csv file");
       const retarget::RetargetModel model = retarget::make_retarget_model(retarget::load_default_robot_home());
-      return {{stem, retarget::retarget_trajectory(model, core::read_xsens_segments(path, rate_hz))}};
+      return {{stem, retarget::retarget_trajectory(model, io::read_xsens_segments(path, rate_hz))}};
     }
-    if (format == core::DatasetFormat::kPaper) {
+    if (format == io::DatasetFormat::kPaper) {
       // N.csv, pN.csv or cN.csv of one recording
       std::string id = stem;
       if (is_recording_stem(stem, 'p') || is_recording_stem(stem, 'c')) id = stem.substr(1);
-      core::LoadOptions options;
-      options.format = core::DatasetFormat::kPaper;
-      for (core::Motion& m : core::load_task_folder(folder, options)) {
+      io::LoadOptions options;
+      options.format = io::DatasetFormat::kPaper;
+      for (core::Motion& m : io::load_task_folder(folder, options)) {
         if (m.id == id) return {{m.task + "/" + m.id, std::move(m.trajectory)}};
       }
       throw core::InputError(path.string(), "no recording " + id + " of the paper layout in its folder");
@@ -109,9 +109,9 @@ std::vector<NamedReference> load_references(const fs::path& path, double rate_hz
   std::sort(subfolders.begin(), subfolders.end());
   std::vector<NamedReference> out;
   if (holds_csv) {
-    if (core::detect_format(path) == core::DatasetFormat::kXsens) return retarget_folder(path, path.filename().string(), rate_hz);
-    core::LoadOptions options;
-    for (core::Motion& m : core::load_task_folder(path, options)) out.push_back({m.task + "/" + m.id, std::move(m.trajectory)});
+    if (io::detect_format(path) == io::DatasetFormat::kXsens) return retarget_folder(path, path.filename().string(), rate_hz);
+    io::LoadOptions options;
+    for (core::Motion& m : io::load_task_folder(path, options)) out.push_back({m.task + "/" + m.id, std::move(m.trajectory)});
     return out;
   }
   for (const fs::path& sub : subfolders) {
@@ -235,8 +235,8 @@ void run_one(const SimArgs& a) {
     std::fprintf(stderr, "sim: %s %.0f / %.1f s\n", ref.name.c_str(), t_s, total_s);
   };
   const wbc::SimulationReport report = wbc::simulate(ref.trajectory, plant, controller, options);
-  core::write_csv(out / "trajectory.csv", report.actual);
-  core::write_csv(out / "reference.csv", report.reference);
+  io::write_csv(out / "trajectory.csv", report.actual);
+  io::write_csv(out / "reference.csv", report.reference);
   core::write_file_atomic(out / "summary.json", report_json(ref.name, report).dump(1) + "\n");
   if (a.video) {
     const int head_frames = head_video->close();

@@ -5,13 +5,13 @@
 
 namespace prescient::cli {
 
-core::LoadOptions DatasetArgs::load_options() const {
-  core::LoadOptions o;
+io::LoadOptions DatasetArgs::load_options() const {
+  io::LoadOptions o;
   o.rate_hz = rate_hz;
-  if (format == "auto") o.format = core::DatasetFormat::kAuto;
-  else if (format == "xsens") o.format = core::DatasetFormat::kXsens;
-  else if (format == "paper") o.format = core::DatasetFormat::kPaper;
-  else if (format == "csv") o.format = core::DatasetFormat::kCsv;
+  if (format == "auto") o.format = io::DatasetFormat::kAuto;
+  else if (format == "xsens") o.format = io::DatasetFormat::kXsens;
+  else if (format == "paper") o.format = io::DatasetFormat::kPaper;
+  else if (format == "csv") o.format = io::DatasetFormat::kCsv;
   return o;
 }
 
@@ -30,7 +30,7 @@ void add_dataset_options(CLI::App& cmd, DatasetArgs& args) {
 std::vector<core::Motion> load_all(const std::vector<std::string>& paths, const DatasetArgs& args) {
   std::vector<core::Motion> all;
   for (const std::string& p : paths) {
-    std::vector<core::Motion> m = core::load_dataset(p, args.load_options());
+    std::vector<core::Motion> m = io::load_dataset(p, args.load_options());
     all.insert(all.end(), std::make_move_iterator(m.begin()), std::make_move_iterator(m.end()));
   }
   if (all.empty()) throw core::InputError(paths.empty() ? "" : paths.front(), "no motions found");

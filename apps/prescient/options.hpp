@@ -5,7 +5,7 @@
 #include <string>
 #include <vector>
 
-#include "prescient/core/dataset.hpp"
+#include "prescient/io/dataset.hpp"
 #include "prescient/net/udp_socket.hpp"
 #include "prescient/promp/recognition.hpp"
 #include "prescient/promp/task_library.hpp"
@@ -16,7 +16,7 @@ namespace prescient::cli {
 struct DatasetArgs {
   std::string format = "auto";
   double rate_hz = 0.0;
-  core::LoadOptions load_options() const;
+  io::LoadOptions load_options() const;
 };
 void add_dataset_options(CLI::App& cmd, DatasetArgs& args);
 

@@ -2,16 +2,22 @@
 #include "prescient/core/trajectory.hpp"
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <string>
-
-#include <fmt/format.h>
 
 #include "prescient/core/error.hpp"
 
 namespace prescient::core {
 
 namespace {
+
+// a double in its shortest round-trip form, as fmt's "{}" writes it (core depends on Eigen alone: no fmt here)
+std::string shortest(double value) {
+  char buffer[32];
+  const auto result = std::to_chars(buffer, buffer + sizeof buffer, value);
+  return std::string(buffer, result.ptr);
+}
 
 // throws unless the trajectory has at least one sample and consistent sizes
 void require_samples(const Trajectory& trajectory, const char* what) {
@@ -187,7 +193,7 @@ Trajectory resample(const Trajectory& trajectory, const Eigen::VectorXd& time_s)
 // resample on a uniform grid from the first to the last time stamp at rate_hz
 Trajectory resample_uniform(const Trajectory& trajectory, double rate_hz) {
   if (!std::isfinite(rate_hz) || rate_hz <= 0.0) {
-    throw InputError(trajectory.source, fmt::format("resample_uniform: rate must be finite and > 0 Hz, got {}", rate_hz));
+    throw InputError(trajectory.source, "resample_uniform: rate must be finite and > 0 Hz, got " + shortest(rate_hz));
   }
   require_samples(trajectory, "resample_uniform");
   const double t0 = trajectory.time_s(0);
@@ -195,7 +201,7 @@ Trajectory resample_uniform(const Trajectory& trajectory, double rate_hz) {
   // a last grid point within rounding of the last time stamp counts as inside
   const double count = std::floor(steps + 1e-9 * std::max(1.0, steps)) + 1.0;
   if (count > 1e9) {
-    throw InputError(trajectory.source, fmt::format("resample_uniform: {} samples is too many", count));
+    throw InputError(trajectory.source, "resample_uniform: " + shortest(count) + " samples is too many");
   }
   const auto n = static_cast<Eigen::Index>(count);
   Eigen::VectorXd grid(n);

@@ -5,7 +5,7 @@
 #include <random>
 #include <string>
 
-#include "prescient/core/dataset.hpp"
+#include "prescient/io/dataset.hpp"
 #include "prescient/promp/recognition.hpp"
 #include "prescient/promp/task_library.hpp"
 
@@ -102,7 +102,7 @@ std::vector<core::BenchRecord> run_promp_benchmarks(bool quick) {
 
   // the PutasideBox right hand: trained on recordings 2-7, recording 1 at half motion, one new observation:
   // the new posterior of the three axes and the predicted sample 1 s ahead
-  const std::vector<core::Motion> box = core::load_dataset(std::string(PRESCIENT_DATA_DIR) + "/putaside_box");
+  const std::vector<core::Motion> box = io::load_dataset(std::string(PRESCIENT_DATA_DIR) + "/putaside_box");
   std::vector<core::Motion> train;
   for (auto it = box.begin() + 1; it != box.end(); ++it) {
     core::Motion c = *it;

@@ -8,7 +8,7 @@
 #include <string>
 
 #include "prescient/compensate/compensator.hpp"
-#include "prescient/core/dataset.hpp"
+#include "prescient/io/dataset.hpp"
 #include "prescient/promp/task_library.hpp"
 
 namespace prescient::eval {

@@ -8,10 +8,10 @@
 #include <map>
 #include <numbers>
 
-#include "prescient/core/csv.hpp"
-#include "prescient/core/dataset.hpp"
+#include "prescient/io/csv.hpp"
+#include "prescient/io/dataset.hpp"
 #include "prescient/core/error.hpp"
-#include "prescient/core/xsens.hpp"
+#include "prescient/io/xsens.hpp"
 
 namespace prescient::generate {
 
@@ -178,7 +178,7 @@ core::Trajectory empty_trajectory(const std::string& source, const std::vector<s
 
 std::vector<std::string> segment_names(std::vector<std::string>& units) {
   std::vector<std::string> names;
-  for (const std::string_view segment : core::kXsensSegments) {
+  for (const std::string_view segment : io::kXsensSegments) {
     for (const char* suffix : {"_x", "_y", "_z", "_qw", "_qx", "_qy", "_qz"}) {
       names.push_back(std::string(segment) + suffix);
       units.emplace_back(suffix[1] == 'q' ? "1" : "m");
@@ -189,7 +189,7 @@ std::vector<std::string> segment_names(std::vector<std::string>& units) {
 
 std::vector<std::string> joint_names(std::vector<std::string>& units) {
   std::vector<std::string> names;
-  for (const std::string_view joint : core::kXsensJoints) {
+  for (const std::string_view joint : io::kXsensJoints) {
     for (const char* suffix : {"_x", "_y", "_z"}) {
       names.push_back(std::string(joint) + suffix);
       units.emplace_back("deg");
@@ -198,12 +198,12 @@ std::vector<std::string> joint_names(std::vector<std::string>& units) {
   return names;
 }
 
-// the column names of core::load_dataset's paper layout
+// the column names of io::load_dataset's paper layout
 std::vector<std::string> paper_names(std::vector<std::string>& units) {
   std::vector<std::string> names = {"waist_z",     "right_hand_x", "right_hand_y", "right_hand_z", "left_hand_x",
                                     "left_hand_y", "left_hand_z",  "com_x",        "com_y",        "com_z"};
   units.assign(names.size(), "m");
-  for (const std::string& joint : core::paper_joint_names()) {
+  for (const std::string& joint : io::paper_joint_names()) {
     names.push_back(joint);
     units.emplace_back("rad");
   }
@@ -379,13 +379,13 @@ std::vector<std::pair<fs::path, std::string>> motion_files(const GeneratedMotion
     for (int s = 0; s < retarget::kSegmentCount; ++s) {
       for (int k = 0; k < 7; ++k) {
         decimals.push_back(k < 3 ? 5 : 4);
-        scale.push_back(k < 3 ? 1.0 : core::kXsensQuaternionScale);
+        scale.push_back(k < 3 ? 1.0 : io::kXsensQuaternionScale);
       }
     }
     files.emplace_back(folder / ("p" + id + ".csv"), format_rows(m.segments.values, decimals, scale));
     files.emplace_back(folder / (id + ".csv"),
-                       format_rows(m.joints.values, std::vector<int>(core::kXsensJointColumns, 3),
-                                   std::vector<double>(core::kXsensJointColumns, 1.0)));
+                       format_rows(m.joints.values, std::vector<int>(io::kXsensJointColumns, 3),
+                                   std::vector<double>(io::kXsensJointColumns, 1.0)));
   }
   if (layout != Layout::kHuman && m.robot.n_samples() > 0) {
     const fs::path folder = base / "robot" / m.task;

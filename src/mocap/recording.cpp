@@ -6,7 +6,7 @@
 #include <fmt/format.h>
 
 #include "prescient/core/error.hpp"
-#include "prescient/core/xsens.hpp"
+#include "prescient/io/xsens.hpp"
 
 namespace prescient::mocap {
 
@@ -43,7 +43,7 @@ Eigen::MatrixXd map_joints(const core::Trajectory& joints, int n_frames) {
 
 Recording load_recording(const std::filesystem::path& segments_csv, double rate_hz,
                          const std::filesystem::path& joints_csv) {
-  const core::Trajectory segments = core::read_xsens_segments(segments_csv, rate_hz);
+  const core::Trajectory segments = io::read_xsens_segments(segments_csv, rate_hz);
   if (segments.n_samples() < 1) throw core::InputError(segments.source, "no frames");
   for (Eigen::Index r = 0; r < segments.values.rows(); ++r) {
     for (int s = 0; s < kSegmentCount; ++s) {
@@ -55,7 +55,7 @@ Recording load_recording(const std::filesystem::path& segments_csv, double rate_
   recording.rate_hz = rate_hz;
   recording.segment_values = segments.values.transpose();
   if (!joints_csv.empty()) {
-    const core::Trajectory joints = core::read_xsens_joints(joints_csv, rate_hz);
+    const core::Trajectory joints = io::read_xsens_joints(joints_csv, rate_hz);
     if (joints.n_samples() < 1) throw core::InputError(joints.source, "no frames");
     for (Eigen::Index r = 0; r < joints.values.rows(); ++r) {
       for (Eigen::Index c = 0; c < joints.values.cols(); ++c) {

@@ -5,7 +5,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
-#include "prescient/core/csv.hpp"
+#include "prescient/core/file.hpp"
 #include "prescient/core/error.hpp"
 
 namespace prescient::promp {

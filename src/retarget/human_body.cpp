@@ -7,7 +7,7 @@
 #include <numbers>
 #include <string>
 
-#include "prescient/core/xsens.hpp"
+#include "prescient/io/xsens.hpp"
 
 namespace prescient::retarget {
 
@@ -57,7 +57,7 @@ Eigen::Matrix3d relative(const BodyPose& pose, int parent, int child) {
 SegmentColumns segment_columns(const core::Trajectory& segments) {
   SegmentColumns columns;
   for (int s = 0; s < kSegmentCount; ++s) {
-    const std::string name(core::kXsensSegments[static_cast<std::size_t>(s)]);
+    const std::string name(io::kXsensSegments[static_cast<std::size_t>(s)]);
     columns.position[s] = segments.index(name + "_x");
     columns.orientation[s] = segments.index(name + "_qw");
   }

@@ -8,7 +8,7 @@
 #include <string>
 
 #include "prescient/core/error.hpp"
-#include "prescient/core/xsens.hpp"
+#include "prescient/io/xsens.hpp"
 
 namespace prescient::retarget {
 
@@ -197,17 +197,17 @@ void write_reference(const RobotReference& r, std::span<double> row) {
 
 core::Trajectory retarget_recording(const RetargetModel& model, const std::filesystem::path& segments_csv,
                                     double rate_hz) {
-  return retarget_trajectory(model, core::read_xsens_segments(segments_csv, rate_hz));
+  return retarget_trajectory(model, io::read_xsens_segments(segments_csv, rate_hz));
 }
 
 std::vector<core::Motion> load_retargeted_dataset(const RetargetModel& model, const std::filesystem::path& path,
-                                                  const core::LoadOptions& options) {
-  core::LoadOptions xsens = options;
+                                                  const io::LoadOptions& options) {
+  io::LoadOptions xsens = options;
   if (xsens.rate_hz <= 0.0) xsens.rate_hz = 60.0;
-  std::vector<core::Motion> motions = core::load_dataset(path, xsens);
+  std::vector<core::Motion> motions = io::load_dataset(path, xsens);
   for (core::Motion& motion : motions) {
     const std::filesystem::path source = motion.trajectory.source;
-    if (core::detect_format(source.parent_path()) != core::DatasetFormat::kXsens) {
+    if (io::detect_format(source.parent_path()) != io::DatasetFormat::kXsens) {
       throw core::InputError(source.parent_path().string(),
                              "not Xsens segment exports (pN.csv with 161 columns): nothing to retarget");
     }

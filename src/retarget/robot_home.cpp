@@ -9,7 +9,7 @@
 #include <regex>
 #include <sstream>
 
-#include "prescient/core/dataset.hpp"
+#include "prescient/io/dataset.hpp"
 #include "prescient/core/error.hpp"
 
 namespace prescient::retarget {
@@ -119,7 +119,7 @@ RobotHome load_robot_home(const fs::path& home_json, const fs::path& mjcf) {
   }
   RobotHome robot;
   robot.source = file + " + " + mjcf.string();
-  robot.joint_names = core::paper_joint_names();
+  robot.joint_names = io::paper_joint_names();
   const auto n = static_cast<Eigen::Index>(robot.joint_names.size());
   robot.q_home_rad.resize(n);
   robot.q_min_rad.resize(n);

@@ -15,8 +15,8 @@
 #include <thread>
 
 #include "prescient/compensate/compensator.hpp"
-#include "prescient/core/csv.hpp"
-#include "prescient/core/dataset.hpp"
+#include "prescient/io/csv.hpp"
+#include "prescient/io/dataset.hpp"
 #include "prescient/core/error.hpp"
 #include "prescient/core/numeric.hpp"
 #include "prescient/eval/compensation.hpp"
@@ -346,12 +346,12 @@ double expected_duration(const std::vector<core::Motion>& motions, int max_motio
   return t;
 }
 
-// writes motions as plain CSV files under dir/<task>/<id>.csv (core::load_dataset reads them back)
+// writes motions as plain CSV files under dir/<task>/<id>.csv (io::load_dataset reads them back)
 void write_motions(const std::vector<core::Motion>& motions, const fs::path& dir) {
   fs::remove_all(dir);
   for (const core::Motion& m : motions) {
     fs::create_directories(dir / m.task);
-    core::write_csv(dir / m.task / (m.id + ".csv"), m.trajectory);
+    io::write_csv(dir / m.task / (m.id + ".csv"), m.trajectory);
   }
 }
 
@@ -673,8 +673,8 @@ nlohmann::json run_demo(const DemoConfig& cfg_in, const std::function<void(const
   std::vector<DatasetRun> datasets;
   if (cfg.generated) {
     DatasetRun d{"generated", "generated Multiple tasks", {}, {}};
-    d.train = core::load_dataset(fs::path(cfg.data_dir) / "generated/multiple_tasks/train/robot");
-    d.test = first_per_task(select_motions(core::load_dataset(fs::path(cfg.data_dir) / "generated/multiple_tasks/test/robot"),
+    d.train = io::load_dataset(fs::path(cfg.data_dir) / "generated/multiple_tasks/train/robot");
+    d.test = first_per_task(select_motions(io::load_dataset(fs::path(cfg.data_dir) / "generated/multiple_tasks/test/robot"),
                                            cfg.generated_motions, 0),
                             cfg.max_motions_per_task, cfg.max_motions);
     datasets.push_back(std::move(d));

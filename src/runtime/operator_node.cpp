@@ -20,7 +20,7 @@
 
 #include <fmt/format.h>
 
-#include "prescient/core/csv.hpp"
+#include "prescient/io/csv.hpp"
 #include "prescient/core/error.hpp"
 #include "prescient/core/monotonic.hpp"
 #include "prescient/core/numeric.hpp"

@@ -9,7 +9,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "prescient/core/dataset.hpp"
+#include "prescient/io/dataset.hpp"
 #include "prescient/sim/camera.hpp"
 #include "prescient/sim/plant.hpp"
 #include "prescient/wbc/controller.hpp"
@@ -18,9 +18,9 @@
 namespace prescient::wbc {
 
 core::Trajectory benchmark_motion() {
-  core::LoadOptions options;
-  options.format = core::DatasetFormat::kPaper;
-  for (core::Motion& m : core::load_task_folder(
+  io::LoadOptions options;
+  options.format = io::DatasetFormat::kPaper;
+  for (core::Motion& m : io::load_task_folder(
            std::string(PRESCIENT_DATA_DIR) + "/generated/multiple_tasks/test/robot/box_place_container", options)) {
     if (m.id == "1") return std::move(m.trajectory);
   }

@@ -16,7 +16,7 @@
 #include <vector>
 
 #include "prescient/compensate/compensator.hpp"
-#include "prescient/core/dataset.hpp"
+#include "prescient/io/dataset.hpp"
 #include "prescient/promp/task_library.hpp"
 
 namespace prescient::compensate::testing {

@@ -10,7 +10,7 @@
 
 #include "prescient/compensate/compensator.hpp"
 #include "prescient/compensate/link_model.hpp"
-#include "prescient/core/dataset.hpp"
+#include "prescient/io/dataset.hpp"
 #include "prescient/core/trajectory.hpp"
 #include "prescient/eval/compensation.hpp"
 #include "prescient/promp/task_library.hpp"
@@ -19,7 +19,7 @@ namespace prescient::eval {
 namespace {
 
 std::vector<core::Motion> putaside_box_100hz() {
-  std::vector<core::Motion> motions = core::load_dataset(std::string(PRESCIENT_SOURCE_DIR) + "/data/putaside_box");
+  std::vector<core::Motion> motions = io::load_dataset(std::string(PRESCIENT_SOURCE_DIR) + "/data/putaside_box");
   for (core::Motion& m : motions) m.trajectory = core::resample_uniform(m.trajectory, 100.0);
   return motions;
 }

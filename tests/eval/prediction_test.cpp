@@ -11,7 +11,7 @@
 #include <string>
 #include <vector>
 
-#include "prescient/core/dataset.hpp"
+#include "prescient/io/dataset.hpp"
 #include "prescient/core/error.hpp"
 #include "prescient/eval/prediction.hpp"
 #include "prescient/eval/signals.hpp"
@@ -28,7 +28,7 @@ std::string data_dir() {
 class PredictionLoo : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    motions_ = new std::vector<core::Motion>(core::load_dataset(data_dir()));
+    motions_ = new std::vector<core::Motion>(io::load_dataset(data_dir()));
     report_ = new PredictionReport(evaluate_prediction_loo(*motions_, PredictionOptions{}));
   }
   static void TearDownTestSuite() {
@@ -204,7 +204,7 @@ TEST_F(PredictionLoo, JsonHasTheDocumentedFields) {
 }
 
 TEST(Prediction, RejectsTooFewMotionsAndUnknownTasks) {
-  const std::vector<core::Motion> motions = core::load_dataset(data_dir());
+  const std::vector<core::Motion> motions = io::load_dataset(data_dir());
   EXPECT_THROW(evaluate_prediction_loo({motions[0], motions[1]}, PredictionOptions{}), std::invalid_argument);
   EXPECT_THROW(evaluate_prediction(motions, {}, PredictionOptions{}), std::invalid_argument);
   core::Motion other = motions[6];
@@ -214,7 +214,7 @@ TEST(Prediction, RejectsTooFewMotionsAndUnknownTasks) {
 }
 
 TEST(Prediction, ExplicitSplitPredictsTheHeldOutMotion) {
-  const std::vector<core::Motion> motions = core::load_dataset(data_dir());
+  const std::vector<core::Motion> motions = io::load_dataset(data_dir());
   const std::vector<core::Motion> train(motions.begin(), motions.begin() + 6);
   PredictionOptions options;
   options.horizons_s = {1.0};
@@ -274,7 +274,7 @@ TEST(ErrorSignals, GroupErrorIsEuclidean) {
 }
 
 TEST(ErrorSignals, ShippedDataHasBothHands) {
-  const std::vector<core::Motion> motions = core::load_dataset(data_dir());
+  const std::vector<core::Motion> motions = io::load_dataset(data_dir());
   const core::Trajectory& t = motions.front().trajectory;
   const std::vector<ErrorSignal> s = error_signals(t);
   ASSERT_GE(s.size(), 2u);

@@ -10,9 +10,9 @@
 #include <sstream>
 
 #include "generate/generate_test_util.hpp"
-#include "prescient/core/dataset.hpp"
+#include "prescient/io/dataset.hpp"
 #include "prescient/core/error.hpp"
-#include "prescient/core/xsens.hpp"
+#include "prescient/io/xsens.hpp"
 
 namespace prescient::generate {
 namespace {
@@ -80,10 +80,10 @@ TEST(GeneratedDataset, ReloadsThroughLoadDatasetInBothLayouts) {
   });
   ASSERT_EQ(motions.size(), 17u);
   const fs::path split = tmp.path() / "goals" / "train";
-  EXPECT_EQ(core::detect_format(split / "human" / "bottle_table"), core::DatasetFormat::kXsens);
-  EXPECT_EQ(core::detect_format(split / "robot" / "bottle_table"), core::DatasetFormat::kPaper);
-  const std::vector<core::Motion> human = core::load_dataset(split / "human");
-  const std::vector<core::Motion> robot = core::load_dataset(split / "robot");
+  EXPECT_EQ(io::detect_format(split / "human" / "bottle_table"), io::DatasetFormat::kXsens);
+  EXPECT_EQ(io::detect_format(split / "robot" / "bottle_table"), io::DatasetFormat::kPaper);
+  const std::vector<core::Motion> human = io::load_dataset(split / "human");
+  const std::vector<core::Motion> robot = io::load_dataset(split / "robot");
   ASSERT_EQ(human.size(), 7u);
   ASSERT_EQ(robot.size(), 7u);
   for (std::size_t i = 0; i < 7; ++i) {
@@ -102,9 +102,9 @@ TEST(GeneratedDataset, ReloadsThroughLoadDatasetInBothLayouts) {
     EXPECT_NEAR(h.values(10, h.index("right_hand_x")), m.segments.values(10, m.segments.index("RightHand_x")), 0.5e-5 + 1e-12);
     // the full segment file (quaternions times 180/pi) and the joint-angle file read back
     const std::string id = std::to_string(m.id);
-    const core::Trajectory seg = core::read_xsens_segments(split / "human" / "bottle_table" / ("p" + id + ".csv"), 60.0);
+    const core::Trajectory seg = io::read_xsens_segments(split / "human" / "bottle_table" / ("p" + id + ".csv"), 60.0);
     EXPECT_LT((seg.values - m.segments.values).cwiseAbs().maxCoeff(), 1e-5);
-    const core::Trajectory joints = core::read_xsens_joints(split / "human" / "bottle_table" / (id + ".csv"), 60.0);
+    const core::Trajectory joints = io::read_xsens_joints(split / "human" / "bottle_table" / (id + ".csv"), 60.0);
     EXPECT_EQ(joints.n_samples(), seg.n_samples());
     EXPECT_LT((joints.values - m.joints.values).cwiseAbs().maxCoeff(), 0.5e-3 + 1e-9);
   }

@@ -7,7 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "generate/generate_test_util.hpp"
-#include "prescient/core/dataset.hpp"
+#include "prescient/io/dataset.hpp"
 #include "prescient/core/error.hpp"
 
 namespace prescient::eval {
@@ -15,8 +15,8 @@ namespace {
 
 std::vector<core::Motion> two_tasks() {
   const auto dir = generate::testing::shipped_dir() / generate::testing::kShippedDataset / "train" / "robot";
-  std::vector<core::Motion> motions = core::load_dataset(dir / "bottle_table");
-  std::vector<core::Motion> pick = core::load_dataset(dir / "box_pick_low");
+  std::vector<core::Motion> motions = io::load_dataset(dir / "bottle_table");
+  std::vector<core::Motion> pick = io::load_dataset(dir / "box_pick_low");
   motions.insert(motions.end(), pick.begin(), pick.end());
   return motions;
 }

@@ -5,7 +5,7 @@
 #include <cstdio>
 
 #include "generate/generate_test_util.hpp"
-#include "prescient/core/dataset.hpp"
+#include "prescient/io/dataset.hpp"
 #include "prescient/promp/recognition.hpp"
 #include "prescient/promp/task_library.hpp"
 #include "sanitizers.hpp"
@@ -40,8 +40,8 @@ double accuracy(const promp::TaskLibrary& library, const std::vector<core::Motio
 
 TEST(GeneratedRecognition, NineTasksAreRecognisedWithinASecondOfTheOnset) {
   const auto dir = testing::shipped_dir() / testing::kShippedDataset;
-  const std::vector<core::Motion> train = core::load_dataset(dir / "train" / "robot");
-  const std::vector<core::Motion> test = core::load_dataset(dir / "test" / "robot");
+  const std::vector<core::Motion> train = io::load_dataset(dir / "train" / "robot");
+  const std::vector<core::Motion> test = io::load_dataset(dir / "test" / "robot");
   ASSERT_EQ(train.size(), 54u);
   ASSERT_EQ(test.size(), 41u);
   const promp::TaskLibrary library = promp::train(train, {});

@@ -7,7 +7,7 @@
 
 #include "core/core_test_util.hpp"
 #include "mocap_test_util.hpp"
-#include "prescient/core/xsens.hpp"
+#include "prescient/io/xsens.hpp"
 
 namespace prescient::mocap {
 namespace {
@@ -22,7 +22,7 @@ std::string segment_file(int n_rows, double first_x = 0.0) {
   for (int r = 0; r < n_rows; ++r) {
     for (int s = 0; s < kSegmentCount; ++s) {
       text += (s > 0 ? "," : "") + std::to_string(first_x + s + r / 10.0) + ",0,1," +
-              std::to_string(core::kXsensQuaternionScale) + ",0,0,0";
+              std::to_string(io::kXsensQuaternionScale) + ",0,0,0";
     }
     text += "\n";
   }
@@ -33,7 +33,7 @@ std::string segment_file(int n_rows, double first_x = 0.0) {
 std::string joint_file(const std::vector<double>& rows) {
   std::string text;
   for (const double v : rows) {
-    for (int c = 0; c < core::kXsensJointColumns; ++c) text += (c > 0 ? "," : "") + std::to_string(v);
+    for (int c = 0; c < io::kXsensJointColumns; ++c) text += (c > 0 ? "," : "") + std::to_string(v);
     text += "\n";
   }
   return text;
@@ -44,7 +44,7 @@ TEST(Recording, EveryShippedTakeLoadsWithItsJointAngles) {
     const auto segments = kPutasideBox / ("p" + std::to_string(take) + ".csv");
     const auto joints = kPutasideBox / (std::to_string(take) + ".csv");
     const Recording r = load_recording(segments, 60.0, joints);
-    const core::Trajectory t = core::read_xsens_segments(segments, 60.0);
+    const core::Trajectory t = io::read_xsens_segments(segments, 60.0);
     ASSERT_EQ(r.n_frames(), t.n_samples());
     ASSERT_TRUE(r.has_joint_angles());
     BodyFrame frame;
@@ -57,7 +57,7 @@ TEST(Recording, EveryShippedTakeLoadsWithItsJointAngles) {
 
 TEST(Recording, FrameHoldsTheSegmentExportAsRead) {
   const Recording r = load_recording(kPutasideBox / "p2.csv", 60.0);
-  const core::Trajectory t = core::read_xsens_segments(kPutasideBox / "p2.csv", 60.0);
+  const core::Trajectory t = io::read_xsens_segments(kPutasideBox / "p2.csv", 60.0);
   EXPECT_FALSE(r.has_joint_angles());
   BodyFrame frame;
   for (const int i : {0, 1, 100, r.n_frames() - 1}) {
@@ -67,7 +67,7 @@ TEST(Recording, FrameHoldsTheSegmentExportAsRead) {
     EXPECT_FALSE(frame.has_joint_angles);
     EXPECT_FALSE(frame.has_com);
     for (int s = 0; s < kSegmentCount; ++s) {
-      const std::string name(core::kXsensSegments[static_cast<std::size_t>(s)]);
+      const std::string name(io::kXsensSegments[static_cast<std::size_t>(s)]);
       EXPECT_EQ(frame.segment_position_m(2, s), t.values(i, t.index(name + "_z")));
       EXPECT_EQ(frame.segment_orientation_wxyz(0, s), t.values(i, t.index(name + "_qw")));
       EXPECT_EQ(frame.segment_orientation_wxyz(3, s), t.values(i, t.index(name + "_qz")));
@@ -78,11 +78,11 @@ TEST(Recording, FrameHoldsTheSegmentExportAsRead) {
 
 TEST(Recording, JointAnglesSpanTheSegmentFramesFromFirstToLastRow) {
   const Recording r = load_recording(kPutasideBox / "p1.csv", 60.0, kPutasideBox / "1.csv");
-  const core::Trajectory j = core::read_xsens_joints(kPutasideBox / "1.csv", 60.0);
+  const core::Trajectory j = io::read_xsens_joints(kPutasideBox / "1.csv", 60.0);
   BodyFrame first, last;
   read_frame(r, 0, first);
   read_frame(r, r.n_frames() - 1, last);
-  for (int c = 0; c < core::kXsensJointColumns; ++c) {
+  for (int c = 0; c < io::kXsensJointColumns; ++c) {
     EXPECT_EQ(first.joint_angle_deg(c % 3, c / 3), j.values(0, c));
     EXPECT_EQ(last.joint_angle_deg(c % 3, c / 3), j.values(j.n_samples() - 1, c));
   }

@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-#include "prescient/core/dataset.hpp"
+#include "prescient/io/dataset.hpp"
 #include "prescient/promp/promp.hpp"
 #include "prescient/promp/task_library.hpp"
 

@@ -7,7 +7,7 @@
 #include <filesystem>
 #include <numbers>
 
-#include "prescient/core/xsens.hpp"
+#include "prescient/io/xsens.hpp"
 #include "retarget/retarget_test_util.hpp"
 
 namespace prescient::retarget {
@@ -122,8 +122,8 @@ TEST(HumanBody, HeadingFollowsThePelvis) {
 TEST(HumanBody, ElbowFlexionMatchesTheMvnExportOnTheFirstSample) {
   // the shipped segment and joint exports start at the same sample (they end differently)
   for (const char* id : {"1", "2", "3", "4", "5", "6", "7"}) {
-    const core::Trajectory segments = core::read_xsens_segments(putaside(std::string("p") + id + ".csv"), 60.0);
-    const core::Trajectory joints = core::read_xsens_joints(putaside(std::string(id) + ".csv"), 60.0);
+    const core::Trajectory segments = io::read_xsens_segments(putaside(std::string("p") + id + ".csv"), 60.0);
+    const core::Trajectory joints = io::read_xsens_joints(putaside(std::string(id) + ".csv"), 60.0);
     BodyPose pose;
     read_pose(segments, segment_columns(segments), 0, pose);
     const auto angles = joint_angles_rad(pose);
@@ -133,7 +133,7 @@ TEST(HumanBody, ElbowFlexionMatchesTheMvnExportOnTheFirstSample) {
 }
 
 TEST(HumanBody, RealRecordingsGiveAPlausibleCoM) {
-  const core::Trajectory segments = core::read_xsens_segments(putaside("p1.csv"), 60.0);
+  const core::Trajectory segments = io::read_xsens_segments(putaside("p1.csv"), 60.0);
   const SegmentColumns columns = segment_columns(segments);
   BodyPose pose;
   for (int i = 0; i < segments.n_samples(); i += 10) {

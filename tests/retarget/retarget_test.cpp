@@ -7,7 +7,7 @@
 #include <filesystem>
 #include <numbers>
 
-#include "prescient/core/xsens.hpp"
+#include "prescient/io/xsens.hpp"
 #include "retarget/retarget_test_util.hpp"
 
 namespace prescient::retarget {
@@ -22,7 +22,7 @@ const RetargetModel& model() {
 }
 
 core::Trajectory recording(int id) {
-  return core::read_xsens_segments(
+  return io::read_xsens_segments(
       fs::path(PRESCIENT_SOURCE_DIR) / "data" / "putaside_box" / ("p" + std::to_string(id) + ".csv"), 60.0);
 }
 

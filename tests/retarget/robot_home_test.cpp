@@ -11,7 +11,7 @@
 #include <regex>
 #include <sstream>
 
-#include "prescient/core/dataset.hpp"
+#include "prescient/io/dataset.hpp"
 #include "prescient/core/error.hpp"
 #include "retarget/retarget_test_util.hpp"
 
@@ -45,7 +45,7 @@ struct TempFile {
 
 TEST(RobotHome, ShippedModelHasEveryPaperJointWithItsIcubLimits) {
   const RobotHome robot = load_default_robot_home();
-  ASSERT_EQ(robot.joint_names, core::paper_joint_names());
+  ASSERT_EQ(robot.joint_names, io::paper_joint_names());
   ASSERT_EQ(robot.q_home_rad.size(), 32);
   for (Eigen::Index j = 0; j < 32; ++j) {
     EXPECT_LE(robot.q_min_rad(j), robot.q_home_rad(j)) << robot.joint_names[static_cast<std::size_t>(j)];

@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "prescient/core/dataset.hpp"
+#include "prescient/io/dataset.hpp"
 #include "prescient/eval/compensation.hpp"
 
 namespace prescient::runtime {
@@ -25,8 +25,8 @@ std::array<double, 2> right_hand_after(const eval::CompensationReport& report) {
 
 TEST(RobotInTheLoop, AddsTheRobotsTrackingToTheReferenceErrors) {
   const std::string base = std::string(PRESCIENT_DATA_DIR) + "/generated/multiple_tasks/";
-  const std::vector<core::Motion> train = core::load_dataset(base + "train/robot/bottle_table");
-  std::vector<core::Motion> test = core::load_dataset(base + "test/robot/bottle_table");
+  const std::vector<core::Motion> train = io::load_dataset(base + "train/robot/bottle_table");
+  std::vector<core::Motion> test = io::load_dataset(base + "test/robot/bottle_table");
   ASSERT_GE(test.size(), 3u);
   test = {test[2]};  // bottle_table/3: recognised, compensated without a fallback
   ASSERT_EQ(test.front().id, "3");

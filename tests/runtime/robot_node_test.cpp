@@ -9,7 +9,7 @@
 #include <fstream>
 #include <thread>
 
-#include "prescient/core/dataset.hpp"
+#include "prescient/io/dataset.hpp"
 #include "prescient/net/clock_sync.hpp"
 #include "prescient/net/command_packet.hpp"
 #include "prescient/net/hmac.hpp"
@@ -20,7 +20,7 @@ namespace {
 
 const promp::TaskLibrary& bottle_library() {
   static const promp::TaskLibrary library = [] {
-    const auto motions = core::load_dataset(std::string(PRESCIENT_DATA_DIR) +
+    const auto motions = io::load_dataset(std::string(PRESCIENT_DATA_DIR) +
                                             "/generated/multiple_tasks/train/robot/bottle_table");
     return promp::train(motions, promp::TrainOptions{});
   }();

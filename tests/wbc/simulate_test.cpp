@@ -11,10 +11,10 @@
 #include <string_view>
 #include <vector>
 
-#include "prescient/core/csv.hpp"
-#include "prescient/core/dataset.hpp"
+#include "prescient/io/csv.hpp"
+#include "prescient/io/dataset.hpp"
 #include "prescient/core/error.hpp"
-#include "prescient/core/xsens.hpp"
+#include "prescient/io/xsens.hpp"
 #include "prescient/retarget/retarget.hpp"
 #include "sanitizers.hpp"
 #include "wbc/wbc_test_util.hpp"
@@ -29,9 +29,9 @@ const std::filesystem::path kData = PRESCIENT_DATA_DIR;
 
 // one motion of a paper-layout task folder
 core::Trajectory generated_motion(const std::string& task, const std::string& id) {
-  core::LoadOptions options;
-  options.format = core::DatasetFormat::kPaper;
-  for (core::Motion& m : core::load_task_folder(kData / "generated/multiple_tasks/test/robot" / task, options)) {
+  io::LoadOptions options;
+  options.format = io::DatasetFormat::kPaper;
+  for (core::Motion& m : io::load_task_folder(kData / "generated/multiple_tasks/test/robot" / task, options)) {
     if (m.id == id) return std::move(m.trajectory);
   }
   throw std::runtime_error("no motion " + task + "/" + id);
@@ -40,7 +40,7 @@ core::Trajectory generated_motion(const std::string& task, const std::string& id
 // a PutasideBox recording, retargeted as `prescient retarget` does
 core::Trajectory putaside_motion(const std::string& id) {
   const retarget::RetargetModel model = retarget::make_retarget_model(retarget::load_default_robot_home());
-  return retarget::retarget_trajectory(model, core::read_xsens_segments(kData / "putaside_box" / ("p" + id + ".csv"), 60.0));
+  return retarget::retarget_trajectory(model, io::read_xsens_segments(kData / "putaside_box" / ("p" + id + ".csv"), 60.0));
 }
 
 core::Trajectory maybe_sliced(const core::Trajectory& t) {
@@ -105,8 +105,8 @@ TEST(ShippedMotion, EveryOneStandsWithoutSliding) {
     core::Trajectory trajectory;
   };
   std::vector<Named> motions;
-  core::LoadOptions options;
-  options.format = core::DatasetFormat::kPaper;
+  io::LoadOptions options;
+  options.format = io::DatasetFormat::kPaper;
   const std::filesystem::path generated = kData / "generated/multiple_tasks/test/robot";
   std::vector<std::filesystem::path> tasks;
   for (const auto& entry : std::filesystem::directory_iterator(generated)) {
@@ -114,7 +114,7 @@ TEST(ShippedMotion, EveryOneStandsWithoutSliding) {
   }
   std::sort(tasks.begin(), tasks.end());
   for (const auto& task : tasks) {
-    for (core::Motion& m : core::load_task_folder(task, options)) motions.push_back({m.task + "/" + m.id, std::move(m.trajectory)});
+    for (core::Motion& m : io::load_task_folder(task, options)) motions.push_back({m.task + "/" + m.id, std::move(m.trajectory)});
   }
   for (int id = 1; id <= 7; ++id) motions.push_back({"putaside_box/" + std::to_string(id), putaside_motion(std::to_string(id))});
   ASSERT_EQ(motions.size(), 48u);
@@ -177,7 +177,7 @@ namespace {
 // motions' < 1 mm, so the bounds are looser
 TEST(Simulate, CompensatorSquatReferencesStand) {
   const core::Trajectory reference =
-      maybe_sliced(core::read_csv(std::filesystem::path(PRESCIENT_SOURCE_DIR) / "tests/data/ref_fall.csv"));
+      maybe_sliced(io::read_csv(std::filesystem::path(PRESCIENT_SOURCE_DIR) / "tests/data/ref_fall.csv"));
   sim::Plant plant;
   WholeBodyController controller(plant.model(), untimed());
   const SimulationReport r = simulate(reference, plant, controller);
@@ -201,7 +201,7 @@ TEST(Simulate, CompensatorSquatReferencesStand) {
 // the pelvis down and up and the robot falls on ref_hand_dip2.csv, even with the hands' acceleration cap
 TEST(Simulate, DroppedPredictionHandDipsStand) {
   for (const char* file : {"tests/data/ref_hand_dip.csv", "tests/data/ref_hand_dip2.csv"}) {
-    const core::Trajectory reference = core::read_csv(std::filesystem::path(PRESCIENT_SOURCE_DIR) / file);
+    const core::Trajectory reference = io::read_csv(std::filesystem::path(PRESCIENT_SOURCE_DIR) / file);
     sim::Plant plant;
     SimulationOptions options;
     options.feed_forward = false;

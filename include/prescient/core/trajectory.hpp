@@ -29,6 +29,13 @@ struct Trajectory {
   void validate() const;
 };
 
+// one recorded or generated motion of a task: a labelled trajectory (io::load_dataset reads them from folders)
+struct Motion {
+  std::string task;       // task label (the folder name unless an index says otherwise)
+  std::string id;         // recording id within its task, e.g. "3" for p3.csv
+  Trajectory trajectory;  // the prediction signals (io::load_dataset says which for each layout)
+};
+
 // a copy holding only the named signals, in that order; throws InputError when one is absent
 Trajectory select(const Trajectory& trajectory, const std::vector<std::string>& names);
 

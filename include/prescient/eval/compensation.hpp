@@ -16,7 +16,7 @@
 
 #include "prescient/compensate/compensator.hpp"
 #include "prescient/compensate/link_model.hpp"
-#include "prescient/core/dataset.hpp"
+#include "prescient/io/dataset.hpp"
 
 namespace prescient::eval {
 

@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "prescient/core/dataset.hpp"
+#include "prescient/io/dataset.hpp"
 #include "prescient/promp/task_library.hpp"
 
 namespace prescient::eval {

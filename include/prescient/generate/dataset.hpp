@@ -23,12 +23,12 @@
 //
 // Files (no header, comma-separated, "\n" line ends, fixed decimals):
 //   <out>/<dataset>/<split>/human/<task>/pN.csv   23 segments x (x, y, z [m] %.5f, quaternion w, x, y, z times 180/pi
-//                                                 %.4f) - the shipped export's quirk, so core::read_xsens_segments
+//                                                 %.4f) - the shipped export's quirk, so io::read_xsens_segments
 //                                                 reads it back
 //   <out>/<dataset>/<split>/human/<task>/N.csv    22 joints x 3 angles [deg] %.3f (retarget::joint_angles_rad)
 //   <out>/<dataset>/<split>/robot/<task>/pN.csv   waist z, right hand x y z, left hand x y z [m] %.4f, 100 Hz,
 //                                                 retargeted from the session's calibration pose (MotionPlan)
-//   <out>/<dataset>/<split>/robot/<task>/N.csv    32 iCub joints [rad] %.3f in core::paper_joint_names() order: the
+//   <out>/<dataset>/<split>/robot/<task>/N.csv    32 iCub joints [rad] %.3f in io::paper_joint_names() order: the
 //                                                 retargeted 11 joints, the others at their home angles
 //   <out>/<dataset>/<split>/robot/<task>/cN.csv   CoM x, y, z [m] %.4f
 // A value that rounds to zero is written "0".
@@ -88,9 +88,9 @@ struct GeneratedMotion {
   std::string dataset, split, task;
   int id = 0;
   double alpha = 1.0;             // its speed factor
-  core::Trajectory segments;      // human, human_rate_hz: the columns of core::read_xsens_segments (empty in kRobot)
-  core::Trajectory joints;        // human, human_rate_hz: the columns of core::read_xsens_joints [deg] (empty in kRobot)
-  core::Trajectory robot;         // 100 Hz: the columns core::load_dataset gives for the paper layout (empty in kHuman)
+  core::Trajectory segments;      // human, human_rate_hz: the columns of io::read_xsens_segments (empty in kRobot)
+  core::Trajectory joints;        // human, human_rate_hz: the columns of io::read_xsens_joints [deg] (empty in kRobot)
+  core::Trajectory robot;         // 100 Hz: the columns io::load_dataset gives for the paper layout (empty in kHuman)
 };
 
 // generates one demonstration of a split (id = rank within its task) with its own seed

@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "prescient/core/dataset.hpp"
+#include "prescient/io/dataset.hpp"
 #include "prescient/eval/prediction.hpp"
 #include "prescient/eval/stats.hpp"
 #include "prescient/lstm/forecaster.hpp"

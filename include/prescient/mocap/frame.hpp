@@ -7,7 +7,7 @@
 
 namespace prescient::mocap {
 
-// the MVN full-body model: 23 segments and 22 joints, in the order of core::kXsensSegments / core::kXsensJoints
+// the MVN full-body model: 23 segments and 22 joints, in the order of io::kXsensSegments / io::kXsensJoints
 inline constexpr int kSegmentCount = 23;
 inline constexpr int kJointCount = 22;
 

@@ -13,7 +13,7 @@ namespace prescient::mocap {
 struct Recording {
   std::string source;  // the segment file, for messages
   double rate_hz = 60.0;
-  // (161 x n_frames) column i: frame i as core::read_xsens_segments gives it, segment s at rows 7s..7s+6:
+  // (161 x n_frames) column i: frame i as io::read_xsens_segments gives it, segment s at rows 7s..7s+6:
   // x, y, z [m] then qw, qx, qy, qz (unit), MVN global frame (z up), kept as recorded
   Eigen::MatrixXd segment_values;
   // (66 x n_frames) column i: the 22 x 3 joint angles [deg] at frame i, mapped from the joint export by normalised
@@ -28,8 +28,8 @@ struct Recording {
   double duration_s() const { return n_frames() > 1 ? (n_frames() - 1) / rate_hz : 0.0; }
 };
 
-// reads a segment export (core::read_xsens_segments at rate_hz) and, when joints_csv is not empty, a joint-angle
-// export (core::read_xsens_joints). The two exports of one take have different row counts (data/putaside_box:
+// reads a segment export (io::read_xsens_segments at rate_hz) and, when joints_csv is not empty, a joint-angle
+// export (io::read_xsens_joints). The two exports of one take have different row counts (data/putaside_box:
 // 206-272 segment rows against 280-369 joint rows: another rate and trimming, neither stated), so the joint file is
 // taken to span the same motion from its first row to its last: frame i of n takes the joint angles at row
 // p = i (m - 1) / (n - 1) of the m joint rows, linearly interpolated between rows floor(p) and floor(p) + 1 (the

@@ -4,7 +4,7 @@
 #include <string>
 #include <vector>
 
-#include "prescient/core/dataset.hpp"
+#include "prescient/core/trajectory.hpp"
 #include "prescient/promp/promp.hpp"
 
 namespace prescient::promp {

@@ -35,7 +35,7 @@ namespace prescient::retarget {
 inline constexpr int kSegmentCount = 23;
 inline constexpr int kJointCount = 22;
 
-// MVN segment indices (core::kXsensSegments order)
+// MVN segment indices (io::kXsensSegments order)
 enum Segment : int {
   kPelvis = 0, kL5, kL3, kT12, kT8, kNeck, kHead,
   kRightShoulder, kRightUpperArm, kRightForeArm, kRightHand,
@@ -53,7 +53,7 @@ struct BodyPose {
   Eigen::Matrix<double, 4, kSegmentCount> orientation_wxyz = Eigen::Matrix<double, 4, kSegmentCount>::Zero();
 };
 
-// the column of every segment's "_x" and "_qw" in a segment trajectory (core::read_xsens_segments names)
+// the column of every segment's "_x" and "_qw" in a segment trajectory (io::read_xsens_segments names)
 struct SegmentColumns {
   int position[kSegmentCount] = {};
   int orientation[kSegmentCount] = {};
@@ -82,7 +82,7 @@ struct MvnJoint {
   int side = 0;
   int flexion_sign = 1;
 };
-// the 22 MVN joints in core::kXsensJoints order
+// the 22 MVN joints in io::kXsensJoints order
 const MvnJoint& mvn_joint(int j);
 
 // (3 x 22) column j: MVN joint j's angles (x, y, z) [rad] with the signs of the file comment

@@ -38,7 +38,7 @@
 #include <string_view>
 #include <vector>
 
-#include "prescient/core/dataset.hpp"
+#include "prescient/io/dataset.hpp"
 #include "prescient/core/trajectory.hpp"
 #include "prescient/retarget/human_body.hpp"
 #include "prescient/retarget/robot_home.hpp"
@@ -110,19 +110,19 @@ const std::vector<std::string>& reference_signal_names();
 // [out] row (reference_signal_names().size()): one reference in the column order of reference_signal_names()
 void write_reference(const RobotReference& reference, std::span<double> row);
 
-// retargets a segment trajectory (core::read_xsens_segments columns) sample by sample; same time stamps
+// retargets a segment trajectory (io::read_xsens_segments columns) sample by sample; same time stamps
 core::Trajectory retarget_trajectory(const RetargetModel& model, const core::Trajectory& segments);
 
-// retargets one Xsens segment export (a pN.csv sampled at rate_hz): core::read_xsens_segments, then
+// retargets one Xsens segment export (a pN.csv sampled at rate_hz): io::read_xsens_segments, then
 // retarget_trajectory (what `prescient retarget` does per recording); throws core::InputError naming the file
 core::Trajectory retarget_recording(const RetargetModel& model, const std::filesystem::path& segments_csv,
                                     double rate_hz);
 
-// the motions of a dataset of Xsens recordings (core::load_dataset: a task folder, a folder of them or an index),
+// the motions of a dataset of Xsens recordings (io::load_dataset: a task folder, a folder of them or an index),
 // each replaced by its retargeted segment export; task and id kept. options.rate_hz 0 means 60 Hz. Throws
 // core::InputError naming the folder when a motion is not an Xsens segment export.
 std::vector<core::Motion> load_retargeted_dataset(const RetargetModel& model, const std::filesystem::path& path,
-                                                  const core::LoadOptions& options = {});
+                                                  const io::LoadOptions& options = {});
 
 // S2 for one joint: q0_robot + (qi_human - q0_human), the difference wrapped to (-pi, pi]
 double joint_offset(double q0_robot_rad, double qi_human_rad, double q0_human_rad);

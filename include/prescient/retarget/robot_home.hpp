@@ -13,7 +13,7 @@ namespace prescient::retarget {
 // z up, floor at z = 0; angles in rad with iCub's signs)
 struct RobotHome {
   std::string source;                   // the files it was read from, for messages
-  std::vector<std::string> joint_names;  // (32) in the order of core::paper_joint_names()
+  std::vector<std::string> joint_names;  // (32) in the order of io::paper_joint_names()
   Eigen::VectorXd q_home_rad;            // (32) home joint angles
   Eigen::VectorXd q_min_rad;             // (32) lower joint limits
   Eigen::VectorXd q_max_rad;             // (32) upper joint limits
@@ -46,7 +46,7 @@ inline constexpr double kWaistRiseMax_m = 0.006;
 
 // reads the home pose (data/robot/home_pose.json: joint_order, q_rad, waist_height_m, com_m, l/r_hand_pos_m,
 // l/r_sole_pos_m) and the joint limits (the `range` of every hinge <joint> of the MJCF, degrees or radians as its
-// <compiler angle=...> says). Every one of core::paper_joint_names() must have a home angle and a range, and the
+// <compiler angle=...> says). Every one of io::paper_joint_names() must have a home angle and a range, and the
 // home angle must lie within it. Throws core::InputError naming the file otherwise.
 RobotHome load_robot_home(const std::filesystem::path& home_json, const std::filesystem::path& mjcf);
 

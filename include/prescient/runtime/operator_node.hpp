@@ -35,7 +35,7 @@
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
 
-#include "prescient/core/dataset.hpp"
+#include "prescient/io/dataset.hpp"
 #include "prescient/net/udp_socket.hpp"
 #include "prescient/runtime/protocol.hpp"
 

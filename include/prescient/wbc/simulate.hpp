@@ -30,7 +30,7 @@ class UpperBodyGravityCompensation {
 
 // which columns of a reference trajectory feed which controller reference. Two layouts are read, by column name:
 // `prescient retarget`'s (com_x, com_y, com_z, waist_z, right_hand_x/y/z, left_hand_x/y/z, then the posture joints)
-// and the paper's robot layout as core::load_dataset names it (waist_z, right_hand_*, left_hand_*, com_x/y/z, the
+// and the paper's robot layout as io::load_dataset names it (waist_z, right_hand_*, left_hand_*, com_x/y/z, the
 // 32 joints). com_x, com_y, waist_z and the six hand columns are required; a joint column (a sim::kJointNames name)
 // sets that joint's posture reference, the others stay at home. com_z is not a controller task (S1 has none).
 struct ReferenceColumns {

@@ -4,20 +4,23 @@
 #include <algorithm>
 #include <set>
 
-#include "core_test_util.hpp"
-#include "prescient/core/csv.hpp"
-#include "prescient/core/dataset.hpp"
-#include "prescient/core/xsens.hpp"
+#include "core/core_test_util.hpp"
+#include "prescient/io/csv.hpp"
+#include "prescient/io/dataset.hpp"
+#include "prescient/io/xsens.hpp"
 
-namespace prescient::core {
+namespace prescient::io {
 namespace {
 
 namespace fs = std::filesystem;
-using testing::read_file;
-using testing::kPutasideBox;
-using testing::replace_cell;
-using testing::TempFolder;
-using testing::throws_input_error;
+using core::InputError;
+using core::Motion;
+using core::Trajectory;
+using core::testing::read_file;
+using core::testing::kPutasideBox;
+using core::testing::replace_cell;
+using core::testing::TempFolder;
+using core::testing::throws_input_error;
 
 
 const std::vector<std::string> kXsensSignals = {"right_hand_x", "right_hand_y", "right_hand_z", "left_hand_x",
@@ -476,4 +479,4 @@ TEST(Dataset, FolderWithNoTasksIsAnError) {
 }
 
 }  // namespace
-}  // namespace prescient::core
+}  // namespace prescient::io

@@ -1,5 +1,5 @@
 // core/dataset.cpp: layout detection and loading of task folders, folders of tasks and index files.
-#include "prescient/core/dataset.hpp"
+#include "prescient/io/dataset.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -11,11 +11,15 @@
 
 #include <fmt/format.h>
 
-#include "prescient/core/csv.hpp"
+#include "prescient/io/csv.hpp"
 #include "prescient/core/error.hpp"
-#include "prescient/core/xsens.hpp"
+#include "prescient/io/xsens.hpp"
 
-namespace prescient::core {
+namespace prescient::io {
+
+using core::InputError;
+using core::Motion;
+using core::Trajectory;
 
 namespace fs = std::filesystem;
 
@@ -462,4 +466,4 @@ std::vector<Motion> load_dataset(const fs::path& path, const LoadOptions& option
   return motions;
 }
 
-}  // namespace prescient::core
+}  // namespace prescient::io

@@ -1,15 +1,19 @@
 // core/xsens.cpp: readers for Xsens MVN segment-pose and joint-angle exports.
-#include "prescient/core/xsens.hpp"
+#include "prescient/io/xsens.hpp"
 
 #include <cmath>
 #include <string>
 
 #include <fmt/format.h>
 
-#include "prescient/core/csv.hpp"
+#include "prescient/io/csv.hpp"
 #include "prescient/core/error.hpp"
 
-namespace prescient::core {
+namespace prescient::io {
+
+using core::InputError;
+using core::Motion;
+using core::Trajectory;
 
 namespace {
 
@@ -90,4 +94,4 @@ Trajectory read_xsens_joints(const std::filesystem::path& path, double rate_hz) 
   return trajectory;
 }
 
-}  // namespace prescient::core
+}  // namespace prescient::io

@@ -6,17 +6,19 @@
 #include <limits>
 #include <random>
 
-#include "core_test_util.hpp"
-#include "prescient/core/csv.hpp"
+#include "core/core_test_util.hpp"
+#include "prescient/io/csv.hpp"
 #include "prescient/core/error.hpp"
 
-namespace prescient::core {
+namespace prescient::io {
 namespace {
 
 namespace fs = std::filesystem;
-using testing::read_file;
-using testing::TempFolder;
-using testing::throws_input_error;
+using core::InputError;
+using core::Trajectory;
+using core::testing::read_file;
+using core::testing::TempFolder;
+using core::testing::throws_input_error;
 
 // ---- InputError
 
@@ -310,25 +312,5 @@ TEST(WriteCsv, InvalidTrajectoryWritesNothing) {
   EXPECT_TRUE(throws_input_error([&] { write_csv(path, t); }, "awkward", 0, 0));
   EXPECT_TRUE(fs::is_empty(temp.path()));
 }
-
-TEST(WriteFileAtomic, FailureOnAFolderThrowsAndCleansUp) {
-  TempFolder temp;
-  const fs::path folder = temp.path() / "taken";
-  fs::create_directories(folder / "inside");
-  EXPECT_TRUE(throws_input_error([&] { write_file_atomic(folder, "x"); }, folder, 0, 0));
-  EXPECT_TRUE(fs::is_directory(folder / "inside"));
-  for (const auto& entry : fs::directory_iterator(temp.path())) {
-    EXPECT_EQ(entry.path().filename(), "taken") << "left behind: " << entry.path();
-  }
-}
-
-TEST(WriteFileAtomic, WritesExactBytes) {
-  TempFolder temp;
-  const fs::path path = temp.path() / "bytes.bin";
-  const std::string contents("a\0b\r\nc", 6);
-  write_file_atomic(path, contents);
-  EXPECT_EQ(read_file(path), contents);
-}
-
 }  // namespace
-}  // namespace prescient::core
+}  // namespace prescient::io

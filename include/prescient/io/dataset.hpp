@@ -1,4 +1,4 @@
-// core/dataset.hpp: datasets of labelled motions, loaded from folders in any of the supported layouts.
+// io/dataset.hpp: datasets of labelled motions, loaded from folders in any of the supported layouts.
 #pragma once
 
 #include <filesystem>
@@ -7,7 +7,7 @@
 
 #include "prescient/core/trajectory.hpp"
 
-namespace prescient::core {
+namespace prescient::io {
 
 // the file layouts a dataset folder can hold
 enum class DatasetFormat {
@@ -16,13 +16,6 @@ enum class DatasetFormat {
   kPaper,  // the paper's published robot layout: N.csv (32 iCub joints), pN.csv (waist z, right hand xyz,
            // left hand xyz), cN.csv (centre of mass xyz); no header; 100 Hz
   kCsv,    // plain "time,<name>,..." files, any names
-};
-
-// one recorded or generated motion of a task
-struct Motion {
-  std::string task;       // task label (the folder name unless an index says otherwise)
-  std::string id;         // recording id within its task, e.g. "3" for p3.csv
-  Trajectory trajectory;  // the prediction signals (see signals_for)
 };
 
 // options for load_dataset
@@ -36,22 +29,22 @@ struct LoadOptions {
 //   Xsens: right_hand_x/y/z, left_hand_x/y/z [m] (RightHand/LeftHand segment positions), waist_z [m] (Pelvis z)
 //   paper: waist_z, right_hand_x/y/z, left_hand_x/y/z [m], com_x/y/z [m], then the 32 iCub joints [rad]
 //   csv: every column of the file
-// loads every motion of one task folder. Recordings are sorted by their numeric id. Throws InputError (file,
+// loads every motion of one task folder. Recordings are sorted by their numeric id. Throws core::InputError (file,
 // line, column) on the first malformed file; nothing partial is returned.
-std::vector<Motion> load_task_folder(const std::filesystem::path& folder, const LoadOptions& options = {});
+std::vector<core::Motion> load_task_folder(const std::filesystem::path& folder, const LoadOptions& options = {});
 
 // loads a dataset: either a task folder itself (it holds .csv files), or a folder whose subfolders are task folders
 // (subfolders without .csv files and hidden ones are skipped), or an index file (a folder's "index.csv", or any file
 // given directly) with rows "task,path", an optional "task,path" header and paths relative to the index. Motions of
 // all tasks, tasks sorted by name (stable). Any malformed file fails the whole load.
-std::vector<Motion> load_dataset(const std::filesystem::path& path, const LoadOptions& options = {});
+std::vector<core::Motion> load_dataset(const std::filesystem::path& path, const LoadOptions& options = {});
 
 // the detected layout of a folder (kAuto never returned), from the first line of its files: a pN.csv starting with
 // "time," means kCsv; one with 161 cells kXsens; one with 7 cells kPaper (its N.csv must have 32 cells and cN.csv 3);
-// otherwise kCsv when a .csv file starts with "time,". Throws InputError when no known layout matches.
+// otherwise kCsv when a .csv file starts with "time,". Throws core::InputError when no known layout matches.
 DatasetFormat detect_format(const std::filesystem::path& folder);
 
 // the names of the iCub joints of the paper's N.csv files, in column order (the public iCub model's joint order)
 const std::vector<std::string>& paper_joint_names();
 
-}  // namespace prescient::core
+}  // namespace prescient::io

@@ -1,13 +1,14 @@
-// core/csv.hpp: plain CSV trajectories ("time,<name>[unit],...") and the numeric-table parser all readers share.
+// io/csv.hpp: plain CSV trajectories ("time,<name>[unit],...") and the numeric-table parser all readers share.
 #pragma once
 
 #include <filesystem>
 #include <string>
 #include <vector>
 
+#include "prescient/core/file.hpp"
 #include "prescient/core/trajectory.hpp"
 
-namespace prescient::core {
+namespace prescient::io {
 
 // a table of finite numbers read from a text file; rows all have the same number of columns
 struct NumericTable {
@@ -25,7 +26,7 @@ enum class Delimiter {
 // reads a table of numbers. has_header: the first line is a header of names. expected_columns > 0 enforces that
 // count. Every fault (missing file, empty file, a row with the wrong column count, an empty cell, a cell that is
 // not a number or has trailing characters, NaN or infinity, a blank line before the last row, an empty header
-// name) throws InputError with the file, line and column (column = 1-based field index); no partial table is ever
+// name) throws core::InputError with the file, line and column (column = 1-based field index); no partial table is ever
 // returned. A trailing '\r' per line (CRLF files) and blank lines at the end are accepted. Data row r (0-based)
 // is line r + 1 of the file, or r + 2 with a header.
 NumericTable read_numeric_table(const std::filesystem::path& path, bool has_header, int expected_columns = 0,
@@ -39,19 +40,15 @@ struct TextRow {
 
 // reads a comma-separated table of text cells (an index, a list of names) with the line rules of
 // read_numeric_table: CRLF accepted, blank lines at the end skipped, a blank line before the end or an empty file
-// is an InputError. Cell contents are not checked.
+// is an core::InputError. Cell contents are not checked.
 std::vector<TextRow> read_text_rows(const std::filesystem::path& path);
 
 // reads "time,<name>,..." (a name may carry its unit as "name[unit]"; the first column may be "time" or
 // "time[s]"); names must be unique and time strictly increasing
-Trajectory read_csv(const std::filesystem::path& path);
+core::Trajectory read_csv(const std::filesystem::path& path);
 
 // writes "time,<name>[unit],..." with full double precision; writes to a temporary file then renames it, so a
 // failure never leaves a half-written file
-void write_csv(const std::filesystem::path& path, const Trajectory& trajectory);
+void write_csv(const std::filesystem::path& path, const core::Trajectory& trajectory);
 
-// writes a string to a file atomically (path + ".tmp-<pid>", then rename), creating missing parent folders;
-// throws InputError on failure
-void write_file_atomic(const std::filesystem::path& path, const std::string& contents);
-
-}  // namespace prescient::core
+}  // namespace prescient::io

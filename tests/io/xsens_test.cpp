@@ -5,17 +5,19 @@
 #include <cmath>
 #include <limits>
 
-#include "core_test_util.hpp"
-#include "prescient/core/xsens.hpp"
+#include "core/core_test_util.hpp"
+#include "prescient/io/xsens.hpp"
 
-namespace prescient::core {
+namespace prescient::io {
 namespace {
 
 namespace fs = std::filesystem;
-using testing::kPutasideBox;
-using testing::replace_cell;
-using testing::TempFolder;
-using testing::throws_input_error;
+using core::InputError;
+using core::Trajectory;
+using core::testing::kPutasideBox;
+using core::testing::replace_cell;
+using core::testing::TempFolder;
+using core::testing::throws_input_error;
 
 
 // a value with 17 significant digits
@@ -202,4 +204,4 @@ TEST(XsensJoints, RejectsWrongColumnCountAndBadCells) {
 }
 
 }  // namespace
-}  // namespace prescient::core
+}  // namespace prescient::io

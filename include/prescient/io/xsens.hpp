@@ -1,4 +1,4 @@
-// core/xsens.hpp: readers for Xsens MVN exports (segment poses pN.csv, joint angles N.csv) and the MVN body layout.
+// io/xsens.hpp: readers for Xsens MVN exports (segment poses pN.csv, joint angles N.csv) and the MVN body layout.
 #pragma once
 
 #include <array>
@@ -7,7 +7,7 @@
 
 #include "prescient/core/trajectory.hpp"
 
-namespace prescient::core {
+namespace prescient::io {
 
 // the 23 segments of the Xsens MVN body model, in the standard MVN order (segment s starts at column 7*s)
 inline constexpr std::array<std::string_view, 23> kXsensSegments = {
@@ -30,11 +30,11 @@ inline constexpr double kXsensQuaternionScale = 57.29577951308232;
 
 // reads a segment-pose export (pN.csv: 161 columns, no header) sampled at rate_hz. Columns of the result:
 // "<Segment>_x/_y/_z" [m] then "<Segment>_qw/_qx/_qy/_qz" [1], the quaternion divided by 180/pi and checked to be
-// unit within 1e-3 (a row that is not is an InputError naming line and column).
-Trajectory read_xsens_segments(const std::filesystem::path& path, double rate_hz);
+// unit within 1e-3 (a row that is not is an core::InputError naming line and column).
+core::Trajectory read_xsens_segments(const std::filesystem::path& path, double rate_hz);
 
 // reads a joint-angle export (N.csv: 66 columns, no header) sampled at rate_hz. Columns: "<joint>_x/_y/_z" [deg],
 // the third angle of each joint being flexion/extension.
-Trajectory read_xsens_joints(const std::filesystem::path& path, double rate_hz);
+core::Trajectory read_xsens_joints(const std::filesystem::path& path, double rate_hz);
 
-}  // namespace prescient::core
+}  // namespace prescient::io

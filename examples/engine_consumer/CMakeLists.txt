@@ -1,0 +1,7 @@
+# examples/engine_consumer: another project using the installed engine (cmake -DCMAKE_PREFIX_PATH=<install prefix>)
+cmake_minimum_required(VERSION 3.25)
+project(engine_consumer LANGUAGES CXX)
+set(CMAKE_CXX_STANDARD 20)
+find_package(prescient 0.1 REQUIRED COMPONENTS engine)
+add_executable(engine_consumer main.cpp)
+target_link_libraries(engine_consumer PRIVATE prescient::engine)
