@@ -96,20 +96,52 @@ core::Trajectory frames_to_trajectory(const std::string& path, const std::vector
   return t;
 }
 
-void print_receiver_counts(const mocap::ReceiverCounts& counts, double span_s) {
+// the first and last time code of the frames received [ms]: since the start of the recording from MVN (and
+// mocap-stream), since midnight from some other senders; both are taken as they are
+struct TimeCodes {
+  bool any = false;
+  std::uint32_t first_ms = 0, last_ms = 0;
+  void add(std::uint32_t ms) {
+    if (!any) first_ms = ms;
+    any = true;
+    last_ms = ms;
+  }
+};
+
+void print_receiver_counts(const mocap::ReceiverCounts& counts, const TimeCodes& time_codes, double span_s) {
+  const auto u = [](std::uint64_t n) { return static_cast<unsigned long long>(n); };
   std::printf("datagrams=%llu\naccepted=%llu\nframes=%llu\nframes_dropped=%llu\nrejected=%llu\n",
-              static_cast<unsigned long long>(counts.datagrams), static_cast<unsigned long long>(counts.accepted),
-              static_cast<unsigned long long>(counts.frames_completed),
-              static_cast<unsigned long long>(counts.frames_dropped),
-              static_cast<unsigned long long>(counts.rejected_total()));
+              u(counts.datagrams), u(counts.accepted), u(counts.frames_completed), u(counts.frames_dropped),
+              u(counts.rejected_total()));
   for (std::size_t r = 1; r < mocap::kDatagramStatusCount; ++r) {
     if (counts.rejected[r] > 0) {
-      std::printf("rejected_%s=%llu\n", mocap::to_string(static_cast<mocap::DatagramStatus>(r)),
-                  static_cast<unsigned long long>(counts.rejected[r]));
+      std::printf("rejected_%s=%llu\n", mocap::to_string(static_cast<mocap::DatagramStatus>(r)), u(counts.rejected[r]));
     }
   }
-  std::printf("items_skipped=%llu\nlogs_suppressed=%llu\n", static_cast<unsigned long long>(counts.items_skipped),
-              static_cast<unsigned long long>(counts.logs_suppressed));
+  // which header layouts the accepted datagrams had, e.g. "header_layouts=current,legacy"
+  std::string layouts;
+  for (std::size_t l = 0; l < mocap::kHeaderLayoutCount; ++l) {
+    if (counts.accepted_by_layout[l] == 0) continue;
+    if (!layouts.empty()) layouts += ',';
+    layouts += mocap::to_string(static_cast<mocap::HeaderLayout>(l));
+  }
+  std::printf("header_layouts=%s\n", layouts.empty() ? "none" : layouts.c_str());
+  for (std::size_t l = 0; l < mocap::kHeaderLayoutCount; ++l) {
+    std::printf("accepted_%s_header=%llu\n", mocap::to_string(static_cast<mocap::HeaderLayout>(l)),
+                u(counts.accepted_by_layout[l]));
+  }
+  std::printf("parts_after_frame=%llu\nitems_skipped=%llu\n", u(counts.parts_after_frame),
+              u(counts.items_skipped_total()));
+  for (std::size_t r = 0; r < mocap::kSkippedItemCount; ++r) {
+    if (counts.items_skipped[r] > 0) {
+      std::printf("items_skipped_%s=%llu\n", mocap::to_string(static_cast<mocap::SkippedItem>(r)),
+                  u(counts.items_skipped[r]));
+    }
+  }
+  std::printf("logs_suppressed=%llu\n", u(counts.logs_suppressed));
+  if (time_codes.any) {
+    std::printf("time_code_first_ms=%u\ntime_code_last_ms=%u\n", time_codes.first_ms, time_codes.last_ms);
+  }
   const double rate = counts.frames_completed > 1 && span_s > 0.0
                           ? static_cast<double>(counts.frames_completed - 1) / span_s
                           : 0.0;
@@ -121,6 +153,7 @@ void print_receiver_counts(const mocap::ReceiverCounts& counts, double span_s) {
 void register_mocap_stream(CLI::App& app) {
   struct Args {
     std::string recording, joints, to = "127.0.0.1:9763", bind = "0.0.0.0:0";
+    std::string layout = "current";
     double rate_hz = 60.0, speed = 1.0;
     bool loop = false, quiet = false;
     long long frames = -1;
@@ -131,8 +164,8 @@ void register_mocap_stream(CLI::App& app) {
       "mocap-stream",
       "play an Xsens MVN recording (a pN.csv segment export) in real time as MVN network-streaming datagrams\n"
       "(MXTP02 pose per frame, MXTP20 joint angles with --joints; no MXTP24: the exports hold no centre of mass)\n"
-      "to a UDP address, as MVN's network streamer would. Prints progress and a summary (frames, datagrams,\n"
-      "bytes, achieved rate). Ctrl-C stops.");
+      "to a UDP address, as MVN's network streamer would. The time code is ms since the start of the recording.\n"
+      "Prints progress and a summary (frames, datagrams, bytes, achieved rate). Ctrl-C stops.");
   cmd->add_option("recording", a->recording, "segment export pN.csv (23 segments x 7 columns, no header)")
       ->required()
       ->check(CLI::ExistingFile);
@@ -153,6 +186,13 @@ void register_mocap_stream(CLI::App& app) {
       ->check(CLI::Range(0, 255))
       ->capture_default_str();
   cmd->add_option("--bind", a->bind, "local address to send from")->capture_default_str();
+  cmd->add_option("--mvn-layout", a->layout,
+                  "datagram layout, to test a receiver against other MVN versions: current (one datagram per\n"
+                  "message), legacy-header (pre-2019: header bytes 17-23 zero), ergonomic-joints (MXTP20 with 28\n"
+                  "items), finger-part (MXTP02 then a second datagram of 40 finger segments), mixed (frame by\n"
+                  "frame, each of these and all at once)")
+      ->check(CLI::IsMember({"current", "legacy-header", "ergonomic-joints", "finger-part", "mixed"}))
+      ->capture_default_str();
   cmd->add_flag("--quiet", a->quiet, "no progress lines");
   cmd->callback([a] {
     const net::Endpoint to = endpoint_option("--to", a->to);
@@ -164,10 +204,11 @@ void register_mocap_stream(CLI::App& app) {
     options.loop = a->loop;
     options.max_frames = a->frames;
     options.character_id = static_cast<std::uint8_t>(a->character);
-    options.time_code_origin_ms = mocap::time_of_day_ms();
-    std::fprintf(stderr, "mocap-stream: %s (%d frames, %.2f s%s) to %s at %g Hz x %g%s\n", a->recording.c_str(),
-                 recording.n_frames(), recording.duration_s(), recording.has_joint_angles() ? ", joint angles" : "",
-                 to.to_string().c_str(), a->rate_hz, a->speed, a->loop ? ", looping" : "");
+    options.layout = *mocap::parse_stream_layout(a->layout);  // checked by IsMember
+    std::fprintf(stderr, "mocap-stream: %s (%d frames, %.2f s%s) to %s at %g Hz x %g%s, %s layout\n",
+                 a->recording.c_str(), recording.n_frames(), recording.duration_s(),
+                 recording.has_joint_angles() ? ", joint angles" : "", to.to_string().c_str(), a->rate_hz, a->speed,
+                 a->loop ? ", looping" : "", a->layout.c_str());
     install_stop_handler();
     mocap::MonotonicClock clock;
     const auto progress = [&](const mocap::StreamStats& s) {
@@ -243,6 +284,7 @@ void register_mocap_receive(CLI::App& app) {
     std::vector<mocap::BodyFrame> frames;
     std::vector<double> receive_s;
     mocap::BodyFrame frame;
+    TimeCodes time_codes;
     double first_s = -1.0, last_s = -1.0, last_datagram_s = monotonic_s(), last_progress_s = monotonic_s();
     while (!g_stop.load() && (a->count <= 0 || static_cast<long long>(receiver.counts().frames_completed) < a->count)) {
       const net::Received r = socket.receive(buffer, std::chrono::milliseconds(200));
@@ -252,6 +294,7 @@ void register_mocap_receive(CLI::App& app) {
         const mocap::PushResult result =
             receiver.push(std::span<const std::uint8_t>(buffer.data(), r.size_bytes), now, frame);
         if (result.frame_ready) {
+          time_codes.add(frame.time_code_ms);
           if (first_s < 0.0) first_s = now;
           last_s = now;
           if (!a->out.empty()) {
@@ -272,7 +315,7 @@ void register_mocap_receive(CLI::App& app) {
                      static_cast<unsigned long long>(c.rejected_total()));
       }
     }
-    print_receiver_counts(receiver.counts(), first_s >= 0.0 ? last_s - first_s : 0.0);
+    print_receiver_counts(receiver.counts(), time_codes, first_s >= 0.0 ? last_s - first_s : 0.0);
     if (!a->out.empty()) {
       if (frames.empty()) throw core::InputError(a->out, "no frame received, nothing written");
       io::write_csv(a->out, frames_to_trajectory(a->out, frames, receive_s, config));

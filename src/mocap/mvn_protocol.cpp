@@ -1,6 +1,7 @@
 // mocap/mvn_protocol.cpp: encoding and bounds-checked parsing of MVN network streaming datagrams.
 #include "prescient/mocap/mvn_protocol.hpp"
 
+#include <algorithm>
 #include <bit>
 #include <cmath>
 #include <cstring>
@@ -48,23 +49,104 @@ std::uint8_t* write_u32(std::uint8_t* p, std::uint32_t v) {
 }
 std::uint8_t* write_f32(std::uint8_t* p, double v) { return write_u32(p, std::bit_cast<std::uint32_t>(to_float32(v))); }
 
-// writes the 24-byte header of a single-datagram message of one frame
-std::uint8_t* write_header(std::uint8_t* p, int message_type, const BodyFrame& frame, std::uint8_t character_id,
-                           std::uint8_t item_count, std::size_t payload_bytes) {
+// what a datagram's header says besides the frame's sample counter and time code
+struct HeaderFields {
+  int message_type = 0;
+  std::uint8_t character_id = 0;
+  std::uint8_t item_count = 0;
+  std::uint8_t datagram_counter = kLastDatagramFlag;  // index 0, the last (only) datagram of its message
+  HeaderLayout layout = HeaderLayout::kCurrent;
+  std::uint8_t finger_segments = 0;                   // declared with a current layout
+};
+
+// writes the 24-byte header of a datagram of one frame
+std::uint8_t* write_header(std::uint8_t* p, const BodyFrame& frame, const HeaderFields& h, std::size_t item_bytes) {
   std::memcpy(p, kIdPrefix, 4);
-  p[4] = static_cast<std::uint8_t>('0' + message_type / 10);
-  p[5] = static_cast<std::uint8_t>('0' + message_type % 10);
+  p[4] = static_cast<std::uint8_t>('0' + h.message_type / 10);
+  p[5] = static_cast<std::uint8_t>('0' + h.message_type % 10);
   p += 6;
   p = write_u32(p, frame.sample_counter);
-  p = write_u8(p, kLastDatagramFlag);  // index 0, the last (only) datagram of its message
-  p = write_u8(p, item_count);
+  p = write_u8(p, h.datagram_counter);
+  p = write_u8(p, h.item_count);
   p = write_u32(p, frame.time_code_ms);
-  p = write_u8(p, character_id);
+  p = write_u8(p, h.character_id);
+  if (h.layout == HeaderLayout::kLegacy) {
+    std::memset(p, 0, 7);  // reserved
+    return p + 7;
+  }
   p = write_u8(p, static_cast<std::uint8_t>(kSegmentCount));
   p = write_u8(p, 0);  // props
-  p = write_u8(p, 0);  // finger-tracking segments
+  p = write_u8(p, h.finger_segments);
   p = write_u16(p, 0);  // reserved
-  return write_u16(p, static_cast<std::uint16_t>(payload_bytes));
+  return write_u16(p, static_cast<std::uint16_t>(h.item_count * item_bytes));
+}
+
+// writes one pose item
+std::uint8_t* write_pose_item(std::uint8_t* p, std::uint32_t id, const BodyFrame& frame, int s) {
+  p = write_u32(p, id);
+  for (int k = 0; k < 3; ++k) p = write_f32(p, frame.segment_position_m(k, s));
+  for (int k = 0; k < 4; ++k) p = write_f32(p, frame.segment_orientation_wxyz(k, s));
+  return p;
+}
+
+// writes one joint-angle item of the segments parent and child (0-based), local point index 0
+std::uint8_t* write_joint_item(std::uint8_t* p, int parent, int child, double x, double y, double z) {
+  p = write_u32(p, static_cast<std::uint32_t>(segment_id(parent)) << 8);
+  p = write_u32(p, static_cast<std::uint32_t>(segment_id(child)) << 8);
+  p = write_f32(p, x);
+  p = write_f32(p, y);
+  return write_f32(p, z);
+}
+
+// the 02 datagram of the body segments; its size
+std::size_t write_pose(const BodyFrame& frame, const HeaderFields& h, std::uint8_t* out) {
+  HeaderFields f = h;
+  f.message_type = kMessagePoseQuaternion;
+  f.item_count = static_cast<std::uint8_t>(kSegmentCount);
+  std::uint8_t* p = write_header(out, frame, f, kPoseItemBytes);
+  for (int s = 0; s < kSegmentCount; ++s) p = write_pose_item(p, static_cast<std::uint32_t>(segment_id(s)), frame, s);
+  return static_cast<std::size_t>(p - out);
+}
+
+// the 02 datagram of h.finger_segments finger segments (IDs after the body, no props), each at its hand's pose
+std::size_t write_finger_part(const BodyFrame& frame, const HeaderFields& h, std::uint8_t* out) {
+  constexpr int kLeftHand = 14, kRightHand = 10;  // indices into kXsensSegments
+  HeaderFields f = h;
+  f.message_type = kMessagePoseQuaternion;
+  f.item_count = h.finger_segments;
+  std::uint8_t* p = write_header(out, frame, f, kPoseItemBytes);
+  for (int i = 0; i < h.finger_segments; ++i) {
+    const int hand = 2 * i < h.finger_segments ? kLeftHand : kRightHand;
+    p = write_pose_item(p, static_cast<std::uint32_t>(kSegmentCount + 1 + i), frame, hand);
+  }
+  return static_cast<std::size_t>(p - out);
+}
+
+// the 20 datagram: the 22 joints, then the 6 ergonomic joint angles (at 0) when asked; its size
+std::size_t write_joint_angles(const BodyFrame& frame, const HeaderFields& h, bool ergonomic, std::uint8_t* out) {
+  HeaderFields f = h;
+  f.message_type = kMessageJointAngles;
+  f.item_count = static_cast<std::uint8_t>(kJointCount + (ergonomic ? kErgonomicJointSegments.size() : 0));
+  std::uint8_t* p = write_header(out, frame, f, kJointItemBytes);
+  for (int j = 0; j < kJointCount; ++j) {
+    const auto& [parent, child] = kJointSegments[static_cast<std::size_t>(j)];
+    p = write_joint_item(p, parent, child, frame.joint_angle_deg(0, j), frame.joint_angle_deg(1, j),
+                         frame.joint_angle_deg(2, j));
+  }
+  if (ergonomic) {
+    for (const auto& [parent, child] : kErgonomicJointSegments) p = write_joint_item(p, parent, child, 0.0, 0.0, 0.0);
+  }
+  return static_cast<std::size_t>(p - out);
+}
+
+// the 24 datagram; its size
+std::size_t write_centre_of_mass(const BodyFrame& frame, const HeaderFields& h, std::uint8_t* out) {
+  HeaderFields f = h;
+  f.message_type = kMessageCentreOfMass;
+  f.item_count = 1;
+  std::uint8_t* p = write_header(out, frame, f, kComItemBytes);
+  for (int k = 0; k < 3; ++k) p = write_f32(p, frame.com_position_m(k));
+  return static_cast<std::size_t>(p - out);
 }
 
 // the size of one item of a supported message type, 0 for any other type
@@ -88,20 +170,22 @@ DatagramStatus check_values(const double* v, int n, double max_abs) {
   return DatagramStatus::kOk;
 }
 
-// the segment IDs a datagram may carry besides the body: props then finger segments, after the 23 body segments
-bool is_extra_segment_id(std::uint32_t id, const MvnHeader& header) {
-  return id > static_cast<std::uint32_t>(kSegmentCount) &&
-         id <= static_cast<std::uint32_t>(kSegmentCount) + header.prop_count + header.finger_segment_count;
+// the largest segment ID a datagram may carry: the body, then the props and finger segments its header declares
+// (a legacy header declares none: as many as MVN sends at most)
+std::uint32_t max_segment_id(const MvnHeader& header) {
+  if (header.layout == HeaderLayout::kLegacy) return kMaxLegacySegmentId;
+  return static_cast<std::uint32_t>(kSegmentCount) + header.prop_count + header.finger_segment_count;
 }
 
 DatagramStatus parse_pose_items(const std::uint8_t* items, MvnMessage& out) {
+  const std::uint32_t max_id = max_segment_id(out.header);
   for (int i = 0; i < out.header.item_count; ++i) {
     const std::uint8_t* p = items + static_cast<std::size_t>(i) * kPoseItemBytes;
     const std::uint32_t id = read_u32(p);  // an int32 on the wire: a negative ID reads as a huge one, rejected alike
     double v[7];
     for (int k = 0; k < 7; ++k) v[k] = read_f32(p + 4 + 4 * k);
     const bool body = id >= 1 && id <= static_cast<std::uint32_t>(kSegmentCount);
-    if (!body && !is_extra_segment_id(id, out.header)) return DatagramStatus::kBadItemId;
+    if (id < 1 || id > max_id) return DatagramStatus::kBadItemId;
     if (DatagramStatus s = check_values(v, 3, kMaxAbsPositionM); s != DatagramStatus::kOk) return s;
     if (DatagramStatus s = check_values(v + 3, 4, 2.0); s != DatagramStatus::kOk) {
       return s == DatagramStatus::kOutOfRange ? DatagramStatus::kNonUnitQuaternion : s;
@@ -109,7 +193,7 @@ DatagramStatus parse_pose_items(const std::uint8_t* items, MvnMessage& out) {
     const double norm = std::sqrt(v[3] * v[3] + v[4] * v[4] + v[5] * v[5] + v[6] * v[6]);
     if (std::abs(norm - 1.0) > kUnitQuaternionTolerance) return DatagramStatus::kNonUnitQuaternion;
     if (!body) {
-      ++out.skipped_items;
+      ++out.skipped[static_cast<std::size_t>(SkippedItem::kPropOrFingerSegment)];
       continue;
     }
     const int s = static_cast<int>(id) - 1;
@@ -122,8 +206,7 @@ DatagramStatus parse_pose_items(const std::uint8_t* items, MvnMessage& out) {
 }
 
 DatagramStatus parse_joint_items(const std::uint8_t* items, MvnMessage& out) {
-  const std::uint32_t max_id = static_cast<std::uint32_t>(kSegmentCount) + out.header.prop_count +
-                               out.header.finger_segment_count;
+  const std::uint32_t max_id = max_segment_id(out.header);
   for (int i = 0; i < out.header.item_count; ++i) {
     const std::uint8_t* p = items + static_cast<std::size_t>(i) * kJointItemBytes;
     const std::uint32_t parent_id = read_u32(p) >> 8;  // point ID = 256 * segment ID + local point index
@@ -136,13 +219,11 @@ DatagramStatus parse_joint_items(const std::uint8_t* items, MvnMessage& out) {
     int j = -1;
     if (body) {
       j = kJointOfChild[child_id - 1];
-      if (j < 0 || kJointSegments[static_cast<std::size_t>(j)][0] != static_cast<int>(parent_id) - 1) {
-        return DatagramStatus::kBadItemId;  // not a joint of the MVN body
-      }
+      if (j >= 0 && kJointSegments[static_cast<std::size_t>(j)][0] != static_cast<int>(parent_id) - 1) j = -1;
     }
     if (DatagramStatus s = check_values(v, 3, kMaxAbsJointAngleDeg); s != DatagramStatus::kOk) return s;
-    if (!body) {  // a joint of the fingers or of a prop
-      ++out.skipped_items;
+    if (j < 0) {  // a joint of the fingers or of a prop, or a pair of body segments that is none of the 22 joints
+      ++out.skipped[static_cast<std::size_t>(body ? SkippedItem::kOtherBodyJoint : SkippedItem::kPropOrFingerJoint)];
       continue;
     }
     if (out.joints.test(static_cast<std::size_t>(j))) return DatagramStatus::kDuplicateItem;
@@ -162,6 +243,25 @@ DatagramStatus parse_com_item(const std::uint8_t* item, MvnMessage& out) {
 }
 
 }  // namespace
+
+const char* to_string(HeaderLayout layout) {
+  switch (layout) {
+    case HeaderLayout::kCurrent: return "current";
+    case HeaderLayout::kLegacy: return "legacy";
+    case HeaderLayout::kCount: break;
+  }
+  return "unknown";
+}
+
+const char* to_string(SkippedItem reason) {
+  switch (reason) {
+    case SkippedItem::kPropOrFingerSegment: return "prop-or-finger-segment";
+    case SkippedItem::kPropOrFingerJoint: return "prop-or-finger-joint";
+    case SkippedItem::kOtherBodyJoint: return "other-body-joint";
+    case SkippedItem::kCount: break;
+  }
+  return "unknown";
+}
 
 const char* to_string(DatagramStatus status) {
   switch (status) {
@@ -193,7 +293,7 @@ DatagramStatus parse_datagram(std::span<const std::uint8_t> datagram, MvnMessage
   out.segments.reset();
   out.joints.reset();
   out.com = false;
-  out.skipped_items = 0;
+  out.skipped = {};
   if (datagram.size() > kMaxDatagramBytes) return DatagramStatus::kOversized;
   if (datagram.size() < kHeaderBytes) return DatagramStatus::kTruncated;
   const std::uint8_t* p = datagram.data();
@@ -207,6 +307,8 @@ DatagramStatus parse_datagram(std::span<const std::uint8_t> datagram, MvnMessage
   h.item_count = p[11];
   h.time_code_ms = read_u32(p + 12);
   h.character_id = p[16];
+  const bool legacy = std::all_of(p + 17, p + kHeaderBytes, [](std::uint8_t b) { return b == 0; });
+  h.layout = legacy ? HeaderLayout::kLegacy : HeaderLayout::kCurrent;
   h.body_segment_count = p[17];
   h.prop_count = p[18];
   h.finger_segment_count = p[19];
@@ -215,12 +317,21 @@ DatagramStatus parse_datagram(std::span<const std::uint8_t> datagram, MvnMessage
 
   const std::size_t item_size = item_bytes(h.message_type);
   if (item_size == 0) return DatagramStatus::kUnsupportedType;
-  const std::size_t expected_bytes = kHeaderBytes + h.payload_bytes;
-  if (datagram.size() < expected_bytes) return DatagramStatus::kTruncated;
-  if (datagram.size() > expected_bytes) return DatagramStatus::kOversized;
-  if (h.body_segment_count != 0 && h.body_segment_count != kSegmentCount) return DatagramStatus::kBadSegmentCount;
-  if (h.item_count == 0 || static_cast<std::size_t>(h.item_count) * item_size != h.payload_bytes) {
-    return DatagramStatus::kItemCountMismatch;
+  if (legacy) {
+    // no payload size: the items the header counts must fill the datagram exactly
+    if (h.item_count == 0) return DatagramStatus::kItemCountMismatch;
+    const std::size_t expected_bytes = kHeaderBytes + static_cast<std::size_t>(h.item_count) * item_size;
+    if (datagram.size() < expected_bytes) return DatagramStatus::kTruncated;
+    if (datagram.size() > expected_bytes) return DatagramStatus::kOversized;
+    h.payload_bytes = static_cast<std::uint16_t>(expected_bytes - kHeaderBytes);  // at most 255 x 32
+  } else {
+    const std::size_t expected_bytes = kHeaderBytes + h.payload_bytes;
+    if (datagram.size() < expected_bytes) return DatagramStatus::kTruncated;
+    if (datagram.size() > expected_bytes) return DatagramStatus::kOversized;
+    if (h.body_segment_count != 0 && h.body_segment_count != kSegmentCount) return DatagramStatus::kBadSegmentCount;
+    if (h.item_count == 0 || static_cast<std::size_t>(h.item_count) * item_size != h.payload_bytes) {
+      return DatagramStatus::kItemCountMismatch;
+    }
   }
 
   const std::uint8_t* items = p + kHeaderBytes;  // h.item_count * item_size bytes, all inside the datagram
@@ -235,37 +346,21 @@ DatagramStatus parse_datagram(std::span<const std::uint8_t> datagram, MvnMessage
 
 std::size_t encode_pose(const BodyFrame& frame, std::uint8_t character_id, std::span<std::uint8_t> out) {
   if (out.size() < kPoseDatagramBytes) return 0;
-  std::uint8_t* p = write_header(out.data(), kMessagePoseQuaternion, frame, character_id,
-                                 static_cast<std::uint8_t>(kSegmentCount), kSegmentCount * kPoseItemBytes);
-  for (int s = 0; s < kSegmentCount; ++s) {
-    p = write_u32(p, static_cast<std::uint32_t>(segment_id(s)));
-    for (int k = 0; k < 3; ++k) p = write_f32(p, frame.segment_position_m(k, s));
-    for (int k = 0; k < 4; ++k) p = write_f32(p, frame.segment_orientation_wxyz(k, s));
-  }
-  return kPoseDatagramBytes;
+  return write_pose(frame, HeaderFields{.character_id = character_id}, out.data());
 }
 
 std::size_t encode_joint_angles(const BodyFrame& frame, std::uint8_t character_id, std::span<std::uint8_t> out) {
   if (out.size() < kJointDatagramBytes) return 0;
-  std::uint8_t* p = write_header(out.data(), kMessageJointAngles, frame, character_id,
-                                 static_cast<std::uint8_t>(kJointCount), kJointCount * kJointItemBytes);
-  for (int j = 0; j < kJointCount; ++j) {
-    const auto& [parent, child] = kJointSegments[static_cast<std::size_t>(j)];
-    p = write_u32(p, static_cast<std::uint32_t>(segment_id(parent)) << 8);  // local point index 0
-    p = write_u32(p, static_cast<std::uint32_t>(segment_id(child)) << 8);
-    for (int k = 0; k < 3; ++k) p = write_f32(p, frame.joint_angle_deg(k, j));
-  }
-  return kJointDatagramBytes;
+  return write_joint_angles(frame, HeaderFields{.character_id = character_id}, false, out.data());
 }
 
 std::size_t encode_centre_of_mass(const BodyFrame& frame, std::uint8_t character_id, std::span<std::uint8_t> out) {
   if (out.size() < kComDatagramBytes) return 0;
-  std::uint8_t* p = write_header(out.data(), kMessageCentreOfMass, frame, character_id, 1, kComItemBytes);
-  for (int k = 0; k < 3; ++k) p = write_f32(p, frame.com_position_m(k));
-  return kComDatagramBytes;
+  return write_centre_of_mass(frame, HeaderFields{.character_id = character_id}, out.data());
 }
 
-DatagramStatus encode_sample(const BodyFrame& frame, std::uint8_t character_id, SampleDatagrams& out) {
+DatagramStatus encode_sample(const BodyFrame& frame, std::uint8_t character_id, SampleDatagrams& out,
+                             const EncodeLayout& layout) {
   out.count = 0;
   switch (check_frame(frame)) {
     case FrameStatus::kOk: break;
@@ -273,15 +368,28 @@ DatagramStatus encode_sample(const BodyFrame& frame, std::uint8_t character_id, 
     case FrameStatus::kOutOfRange: return DatagramStatus::kOutOfRange;
     case FrameStatus::kNonUnitQuaternion: return DatagramStatus::kNonUnitQuaternion;
   }
+  if (layout.finger_segments < 0 || layout.finger_segments > kMaxFingerSegments) return DatagramStatus::kOutOfRange;
+  HeaderFields h{.character_id = character_id, .layout = layout.header};
   std::size_t n = 0;
-  out.sizes[n] = encode_pose(frame, character_id, out.buffers[n]);
-  ++n;
+  if (layout.finger_segments > 0) {
+    h.finger_segments = static_cast<std::uint8_t>(layout.finger_segments);
+    h.datagram_counter = 0;  // index 0, more to come
+    out.sizes[n] = write_pose(frame, h, out.buffers[n].data());
+    ++n;
+    h.datagram_counter = kLastDatagramFlag | 1;
+    out.sizes[n] = write_finger_part(frame, h, out.buffers[n].data());
+    ++n;
+    h.datagram_counter = kLastDatagramFlag;  // the other messages: one datagram each
+  } else {
+    out.sizes[n] = write_pose(frame, h, out.buffers[n].data());
+    ++n;
+  }
   if (frame.has_joint_angles) {
-    out.sizes[n] = encode_joint_angles(frame, character_id, out.buffers[n]);
+    out.sizes[n] = write_joint_angles(frame, h, layout.ergonomic_joints, out.buffers[n].data());
     ++n;
   }
   if (frame.has_com) {
-    out.sizes[n] = encode_centre_of_mass(frame, character_id, out.buffers[n]);
+    out.sizes[n] = write_centre_of_mass(frame, h, out.buffers[n].data());
     ++n;
   }
   out.count = static_cast<int>(n);

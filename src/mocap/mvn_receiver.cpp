@@ -57,6 +57,25 @@ void MvnReceiver::start_sample(const MvnHeader& header) {
   segments_.reset();
   joints_.reset();
   com_ = false;
+  for (auto& p : parts_) p.reset();
+}
+
+bool MvnReceiver::seen_before(PartsSeen& parts) {
+  const MvnHeader& h = message_.header;
+  const std::size_t type = h.message_type == kMessagePoseQuaternion ? 0 : h.message_type == kMessageJointAngles ? 1 : 2;
+  const auto index = static_cast<std::size_t>(h.datagram_index());
+  const bool seen = parts[type].test(index);
+  parts[type].set(index);
+  return seen;
+}
+
+PushResult MvnReceiver::accept() {
+  ++counts_.accepted;
+  ++counts_.accepted_by_layout[static_cast<std::size_t>(message_.header.layout)];
+  for (std::size_t r = 0; r < kSkippedItemCount; ++r) {
+    counts_.items_skipped[r] += static_cast<std::uint64_t>(message_.skipped[r]);
+  }
+  return PushResult{DatagramStatus::kOk, false};
 }
 
 PushResult MvnReceiver::push(std::span<const std::uint8_t> datagram, double now_s, BodyFrame& frame) {
@@ -70,6 +89,17 @@ PushResult MvnReceiver::push(std::span<const std::uint8_t> datagram, double now_
       (h.message_type == kMessageCentreOfMass && !config_.expect_com)) {
     return reject(DatagramStatus::kNotExpected, datagram.size(), now_s);
   }
+  if (completed_any_ && h.sample_counter == last_completed_) {
+    // a later part of the sample handed out (fingers or props after the body): taken when it adds nothing the
+    // frame keeps and is not a repeat; a repeated datagram is stale
+    if (message_.carries_body()) return reject(DatagramStatus::kStale, datagram.size(), now_s);
+    if (h.time_code_ms != completed_time_code_ms_) {
+      return reject(DatagramStatus::kInconsistentSample, datagram.size(), now_s);
+    }
+    if (seen_before(completed_parts_)) return reject(DatagramStatus::kStale, datagram.size(), now_s);
+    ++counts_.parts_after_frame;
+    return accept();
+  }
   if (completed_any_ && !is_after(h.sample_counter, last_completed_)) {
     return reject(DatagramStatus::kStale, datagram.size(), now_s);
   }
@@ -81,12 +111,16 @@ PushResult MvnReceiver::push(std::span<const std::uint8_t> datagram, double now_
   if (in_progress_ && h.time_code_ms != time_code_ms_) {
     return reject(DatagramStatus::kInconsistentSample, datagram.size(), now_s);
   }
-  // a part carried twice (a duplicated datagram of a split message) is rejected whole, before anything is merged
+  // a part carried twice (a duplicated datagram of a split message) is rejected whole, before anything is merged;
+  // so is a repeated datagram that carries nothing the frame keeps (known by its type and index)
   if (in_progress_ && ((segments_ & message_.segments).any() || (joints_ & message_.joints).any() ||
                        (com_ && message_.com))) {
     return reject(DatagramStatus::kDuplicateItem, datagram.size(), now_s);
   }
   if (!in_progress_) start_sample(h);
+  if (seen_before(parts_) && !message_.carries_body()) {
+    return reject(DatagramStatus::kDuplicateItem, datagram.size(), now_s);
+  }
 
   for (int s = 0; s < kSegmentCount; ++s) {
     if (!message_.segments.test(static_cast<std::size_t>(s))) continue;
@@ -102,8 +136,7 @@ PushResult MvnReceiver::push(std::span<const std::uint8_t> datagram, double now_
   segments_ |= message_.segments;
   joints_ |= message_.joints;
   com_ = com_ || message_.com;
-  ++counts_.accepted;
-  counts_.items_skipped += static_cast<std::uint64_t>(message_.skipped_items);
+  accept();
 
   const bool complete =
       segments_.all() && (!config_.expect_joint_angles || joints_.all()) && (!config_.expect_com || com_);
@@ -118,6 +151,8 @@ PushResult MvnReceiver::push(std::span<const std::uint8_t> datagram, double now_
   in_progress_ = false;
   completed_any_ = true;
   last_completed_ = sample_counter_;
+  completed_time_code_ms_ = time_code_ms_;
+  completed_parts_ = parts_;
   ++counts_.frames_completed;
   return PushResult{DatagramStatus::kOk, true};
 }

@@ -1,7 +1,6 @@
 // mocap/stream.cpp: the real-time player of recordings as MVN datagrams.
 #include "prescient/mocap/stream.hpp"
 
-#include <chrono>
 #include <cmath>
 #include <stdexcept>
 
@@ -10,27 +9,50 @@
 
 namespace prescient::mocap {
 
-namespace {
+const char* to_string(StreamLayout layout) {
+  switch (layout) {
+    case StreamLayout::kCurrent: return "current";
+    case StreamLayout::kLegacyHeader: return "legacy-header";
+    case StreamLayout::kErgonomicJoints: return "ergonomic-joints";
+    case StreamLayout::kFingerPart: return "finger-part";
+    case StreamLayout::kMixed: return "mixed";
+    case StreamLayout::kCount: break;
+  }
+  return "unknown";
+}
 
-constexpr std::int64_t kMsPerDay = 86'400'000;
+std::optional<StreamLayout> parse_stream_layout(std::string_view name) {
+  for (int l = 0; l < static_cast<int>(StreamLayout::kCount); ++l) {
+    if (name == to_string(static_cast<StreamLayout>(l))) return static_cast<StreamLayout>(l);
+  }
+  return std::nullopt;
+}
 
-}  // namespace
+EncodeLayout encode_layout(StreamLayout layout, std::int64_t k) {
+  switch (layout) {
+    case StreamLayout::kCurrent: return {};
+    case StreamLayout::kLegacyHeader: return {.header = HeaderLayout::kLegacy};
+    case StreamLayout::kErgonomicJoints: return {.ergonomic_joints = true};
+    case StreamLayout::kFingerPart: return {.finger_segments = kMaxFingerSegments};
+    case StreamLayout::kMixed:
+      if (k % 5 == 4) {
+        return {.header = HeaderLayout::kLegacy, .ergonomic_joints = true, .finger_segments = kMaxFingerSegments};
+      }
+      return encode_layout(static_cast<StreamLayout>(k % 5), k);
+    case StreamLayout::kCount: break;
+  }
+  return {};
+}
 
 std::int64_t MonotonicClock::now_ns() { return core::monotonic_now_ns(); }
 
 bool MonotonicClock::sleep_until_ns(std::int64_t deadline_ns) { return core::sleep_until_monotonic_ns(deadline_ns); }
 
-std::uint32_t time_of_day_ms() {
-  const auto since_epoch = std::chrono::system_clock::now().time_since_epoch();
-  const std::int64_t ms = std::chrono::duration_cast<std::chrono::milliseconds>(since_epoch).count();
-  return static_cast<std::uint32_t>(((ms % kMsPerDay) + kMsPerDay) % kMsPerDay);
-}
-
 void read_stream_frame(const Recording& recording, const StreamOptions& options, std::int64_t k, BodyFrame& frame) {
   read_frame(recording, static_cast<int>(k % recording.n_frames()), frame);
   const std::int64_t offset_ms = std::llround(1000.0 * static_cast<double>(k) / recording.rate_hz);
   frame.sample_counter = static_cast<std::uint32_t>(k & 0xffffffff);
-  frame.time_code_ms = static_cast<std::uint32_t>((options.time_code_origin_ms + offset_ms) % kMsPerDay);
+  frame.time_code_ms = static_cast<std::uint32_t>((options.time_code_origin_ms + offset_ms) & 0xffffffff);
 }
 
 StreamStats stream_recording(const Recording& recording, const StreamOptions& options, net::UdpSocket& socket,
@@ -61,7 +83,8 @@ StreamStats stream_recording(const Recording& recording, const StreamOptions& op
     if (stop != nullptr && stop->load()) break;
 
     read_stream_frame(recording, options, k, frame);
-    if (encode_sample(frame, options.character_id, datagrams) != DatagramStatus::kOk) {
+    if (encode_sample(frame, options.character_id, datagrams, encode_layout(options.layout, k)) !=
+        DatagramStatus::kOk) {
       ++stats.invalid_frames;
       continue;
     }

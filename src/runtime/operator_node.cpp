@@ -909,7 +909,28 @@ nlohmann::json OperatorNode::summary() const {
                            {"invalid_frames", m.live_invalid_frames},
                            {"datagrams", m.mvn_counts.datagrams},
                            {"datagrams_rejected", m.mvn_counts.rejected_total()},
-                           {"frames_dropped", m.mvn_counts.frames_dropped}};
+                           {"frames_dropped", m.mvn_counts.frames_dropped},
+                           {"parts_after_frame", m.mvn_counts.parts_after_frame}};
+    // what the MVN receiver saw: header layouts of the accepted datagrams, items skipped and datagrams rejected
+    // by reason (nonzero reasons only)
+    nlohmann::json layouts = nlohmann::json::object(), skipped = nlohmann::json::object(),
+                   mvn_rejected = nlohmann::json::object();
+    for (std::size_t l = 0; l < mocap::kHeaderLayoutCount; ++l) {
+      layouts[mocap::to_string(static_cast<mocap::HeaderLayout>(l))] = m.mvn_counts.accepted_by_layout[l];
+    }
+    for (std::size_t r = 0; r < mocap::kSkippedItemCount; ++r) {
+      if (m.mvn_counts.items_skipped[r] > 0) {
+        skipped[mocap::to_string(static_cast<mocap::SkippedItem>(r))] = m.mvn_counts.items_skipped[r];
+      }
+    }
+    for (std::size_t r = 1; r < mocap::kDatagramStatusCount; ++r) {
+      if (m.mvn_counts.rejected[r] > 0) {
+        mvn_rejected[mocap::to_string(static_cast<mocap::DatagramStatus>(r))] = m.mvn_counts.rejected[r];
+      }
+    }
+    live["accepted_by_header_layout"] = layouts;
+    live["items_skipped"] = skipped;
+    live["rejected_by_reason"] = mvn_rejected;
     if (m.first_frame_ns.load() >= 0) live["first_frame_s"] = m.since_start_s(m.first_frame_ns.load());
     j["live"] = live;
   }

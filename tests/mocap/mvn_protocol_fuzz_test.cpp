@@ -1,6 +1,7 @@
 // mocap/mvn_protocol_fuzz_test.cpp: a seeded corpus of mutated MVN datagrams through the parser and the receiver.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <bit>
 #include <cmath>
 #include <limits>
@@ -26,7 +27,9 @@ struct Case {
 };
 
 // the valid datagrams mutations start from: pose, joint angles and centre of mass of a few random frames, a pose
-// with a prop, a pose split in two datagrams
+// with a prop, a pose split in two datagrams; and the layouts of other MVN versions, written from the
+// specification's byte layout: the legacy header (bytes 17-23 zero) of each message, joint angles with the 6
+// ergonomic pairs (28 items) in both layouts, a finger part (40 segments, declared; and undeclared, legacy)
 std::vector<Bytes> seeds(std::mt19937& rng) {
   std::vector<Bytes> out;
   for (std::uint32_t n = 0; n < 4; ++n) {
@@ -48,6 +51,24 @@ std::vector<Bytes> seeds(std::mt19937& rng) {
   first_half[22] = static_cast<std::uint8_t>((12 * 32) >> 8);
   first_half[23] = static_cast<std::uint8_t>(12 * 32);
   out.push_back(first_half);
+
+  const BodyFrame f = round_to_float32(testing::random_frame(rng, 9));
+  for (const bool legacy : {true, false}) {
+    const testing::SpecHeader pose{.message_type = 2, .sample_counter = 9, .time_code_ms = 150, .legacy = legacy};
+    testing::SpecHeader joints = pose, com = pose;
+    joints.message_type = 20;
+    com.message_type = 24;
+    if (legacy) {
+      out.push_back(testing::spec_pose(pose, f));
+      out.push_back(testing::spec_joints(joints, f));
+      out.push_back(testing::spec_com(com, f));
+    }
+    out.push_back(testing::spec_joints(joints, f, 6));
+    testing::SpecHeader fingers = pose;
+    fingers.datagram_counter = 0x81;
+    if (!legacy) fingers.finger_segments = 40;
+    out.push_back(testing::spec_fingers(fingers, f, 40, 14));
+  }
   return out;
 }
 
@@ -184,11 +205,17 @@ TEST(MvnProtocolFuzz, TenThousandMutatedDatagramsAreRejectedOrAcceptedSafely) {
   const std::vector<Case> cases = corpus(0x5eed2023u);
   ASSERT_GE(cases.size(), 10000u);
   std::map<DatagramStatus, int> by_status;
+  std::array<int, kHeaderLayoutCount> ok_by_layout{};
+  std::array<int, kSkippedItemCount> skipped{};
   MvnMessage message;
   for (std::size_t i = 0; i < cases.size(); ++i) {
     const Case& c = cases[i];
     const DatagramStatus status = parse_datagram(c.bytes, message);
     ++by_status[status];
+    if (status == DatagramStatus::kOk) {
+      ++ok_by_layout[static_cast<std::size_t>(message.header.layout)];
+      for (std::size_t r = 0; r < kSkippedItemCount; ++r) skipped[r] += message.skipped[r];
+    }
     switch (c.expect) {
       case Expect::kTruncated: ASSERT_EQ(status, DatagramStatus::kTruncated) << "case " << i; break;
       case Expect::kOversized: ASSERT_EQ(status, DatagramStatus::kOversized) << "case " << i; break;
@@ -198,6 +225,13 @@ TEST(MvnProtocolFuzz, TenThousandMutatedDatagramsAreRejectedOrAcceptedSafely) {
     if (status == DatagramStatus::kOk) expect_sane(message);
   }
   for (const auto& [status, n] : by_status) std::printf("  %-22s %6d\n", to_string(status), n);
+  std::printf("  accepted: %d current header, %d legacy; items skipped: %d prop/finger segments, %d prop/finger "
+              "joints, %d other body joints\n",
+              ok_by_layout[0], ok_by_layout[1], skipped[0], skipped[1], skipped[2]);
+  // the paths of other MVN versions are reached: legacy headers accepted, extra pairs and finger segments skipped
+  EXPECT_GT(ok_by_layout[static_cast<std::size_t>(HeaderLayout::kLegacy)], 100);
+  EXPECT_GT(skipped[static_cast<std::size_t>(SkippedItem::kOtherBodyJoint)], 100);
+  EXPECT_GT(skipped[static_cast<std::size_t>(SkippedItem::kPropOrFingerSegment)], 100);
   // the corpus reaches most rejection reasons of the parser
   for (DatagramStatus s : {DatagramStatus::kOk, DatagramStatus::kTruncated, DatagramStatus::kOversized,
                            DatagramStatus::kBadId, DatagramStatus::kBadType, DatagramStatus::kUnsupportedType,
@@ -227,6 +261,7 @@ TEST(MvnProtocolFuzz, ReceiverCountsEveryMutatedDatagram) {
   const ReceiverCounts& c = receiver.counts();
   EXPECT_EQ(c.datagrams, cases.size());
   EXPECT_EQ(c.accepted + c.rejected_total(), c.datagrams);
+  EXPECT_EQ(c.accepted_with(HeaderLayout::kCurrent) + c.accepted_with(HeaderLayout::kLegacy), c.accepted);
   EXPECT_EQ(c.frames_completed, ready);
   EXPECT_EQ(c.logs_suppressed, c.rejected_total());
   EXPECT_GT(c.accepted, 0u);

@@ -255,7 +255,7 @@ TEST(MvnProtocol, ItemIdFaultsHaveExactReasons) {
   EXPECT_EQ(parse(b), DatagramStatus::kDuplicateItem);
 
   Bytes j = joint_datagram();
-  put_u32(j, 24 + 3 * 20, 7u << 8);  // Head -> T8 is not a joint of the body
+  put_u32(j, 24 + 3 * 20, 0);  // parent segment 0
   EXPECT_EQ(parse(j), DatagramStatus::kBadItemId);
   j = joint_datagram();
   put_u32(j, 28 + 3 * 20, 0x00ffff00u);  // child segment 65535
@@ -281,7 +281,8 @@ TEST(MvnProtocol, PropAndFingerItemsAreSkippedWhenDeclared) {
   MvnMessage m;
   ASSERT_EQ(parse_datagram(b, m), DatagramStatus::kOk);
   EXPECT_TRUE(m.segments.all());
-  EXPECT_EQ(m.skipped_items, 1);
+  EXPECT_EQ(m.skipped_total(), 1);
+  EXPECT_EQ(m.skipped[static_cast<std::size_t>(SkippedItem::kPropOrFingerSegment)], 1);
 }
 
 TEST(MvnProtocol, ValueFaultsHaveExactReasons) {

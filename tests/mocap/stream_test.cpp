@@ -86,8 +86,7 @@ TEST(Stream, FakeClockRunOverLoopbackReconstructsEveryFrameBitExactly) {
   net::UdpSocket rx = receiver_socket();
   net::UdpSocket tx(net::Endpoint{net::kLoopbackAddress, 0});
   FakeClock clock;
-  StreamOptions options;
-  options.time_code_origin_ms = 45'296'789;  // 12:34:56.789
+  StreamOptions options;  // time codes since the start of the recording: 0, 17, 33, 50, ...
   const StreamStats stats = stream_recording(recording, options, tx, rx.local_endpoint(), clock);
   ASSERT_EQ(stats.frames, recording.n_frames());
   EXPECT_EQ(stats.datagrams, 2 * stats.frames);
@@ -99,8 +98,64 @@ TEST(Stream, FakeClockRunOverLoopbackReconstructsEveryFrameBitExactly) {
     ASSERT_TRUE(frames_bit_equal(frames[k], expected_frame(recording, options, static_cast<std::int64_t>(k))))
         << "frame " << k;
   }
-  EXPECT_EQ(frames.front().time_code_ms, 45'296'789u);
+  EXPECT_EQ(frames[0].time_code_ms, 0u);
+  EXPECT_EQ(frames[1].time_code_ms, 17u);
+  EXPECT_EQ(frames[2].time_code_ms, 33u);
+  EXPECT_EQ(frames[60].time_code_ms, 1000u);
   EXPECT_EQ(receiver.counts().rejected_total(), 0u);
+}
+
+TEST(Stream, MixedLayoutsOfOtherMvnVersionsReconstructEveryFrameBitExactly) {
+  const Recording recording = load_recording(kPutasideBox / "p7.csv", 60.0, kPutasideBox / "7.csv");
+  net::UdpSocket rx = receiver_socket();
+  net::UdpSocket tx(net::Endpoint{net::kLoopbackAddress, 0});
+  FakeClock clock;
+  StreamOptions options;
+  options.layout = StreamLayout::kMixed;
+  options.max_frames = 100;  // 20 of each of the 5 layouts
+  const StreamStats stats = stream_recording(recording, options, tx, rx.local_endpoint(), clock);
+  // 02 + 20 per frame, and a finger part in 2 frames of 5
+  ASSERT_EQ(stats.datagrams, 100 * 2 + 40);
+  std::vector<std::vector<std::uint8_t>> datagrams;
+  std::vector<std::uint8_t> buffer(kMaxDatagramBytes + 1);
+  for (net::Received r; (r = rx.receive(buffer, std::chrono::milliseconds(500))).ok();) {
+    datagrams.emplace_back(buffer.begin(), buffer.begin() + static_cast<long>(r.size_bytes));
+    if (datagrams.size() == 240u) break;
+  }
+  ASSERT_EQ(datagrams.size(), 240u);
+
+  // with joint angles: each frame completes on its MXTP20, after the finger part
+  MvnReceiver with_joints({.expect_joint_angles = true, .max_logs_per_s = 0});
+  // the pose only: a frame completes on its body segments, the finger part comes after it
+  MvnReceiver pose_only({.max_logs_per_s = 0});
+  std::vector<BodyFrame> frames;
+  std::uint64_t pose_frames = 0;
+  BodyFrame frame;
+  for (const auto& d : datagrams) {
+    if (with_joints.push(d, 0.0, frame).frame_ready) frames.push_back(frame);
+    if (pose_only.push(d, 0.0, frame).frame_ready) ++pose_frames;
+  }
+  ASSERT_EQ(frames.size(), 100u);
+  for (std::size_t k = 0; k < frames.size(); ++k) {
+    ASSERT_TRUE(frames_bit_equal(frames[k], expected_frame(recording, options, static_cast<std::int64_t>(k))))
+        << "frame " << k;
+  }
+  const ReceiverCounts& c = with_joints.counts();
+  EXPECT_EQ(c.rejected_total(), 0u);
+  EXPECT_EQ(c.accepted, 240u);
+  // legacy headers on frames 1 and 4 of every 5: 20 x 2 + 20 x 3 datagrams
+  EXPECT_EQ(c.accepted_with(HeaderLayout::kLegacy), 100u);
+  EXPECT_EQ(c.accepted_with(HeaderLayout::kCurrent), 140u);
+  EXPECT_EQ(c.parts_after_frame, 0u);
+  EXPECT_EQ(c.items_skipped_by(SkippedItem::kPropOrFingerSegment), 40u * 40u);
+  EXPECT_EQ(c.items_skipped_by(SkippedItem::kOtherBodyJoint), 40u * 6u);
+
+  const ReceiverCounts& p = pose_only.counts();
+  EXPECT_EQ(pose_frames, 100u);
+  EXPECT_EQ(p.rejected_total(), p.rejected_by(DatagramStatus::kNotExpected));
+  EXPECT_EQ(p.rejected_by(DatagramStatus::kNotExpected), 100u);  // the MXTP20s
+  EXPECT_EQ(p.parts_after_frame, 40u);  // taken, not stale
+  EXPECT_EQ(p.items_skipped_by(SkippedItem::kPropOrFingerSegment), 40u * 40u);
 }
 
 TEST(Stream, LiveRunAt50xOverLoopbackDeliversEveryFrameInOrderBitExactly) {
@@ -109,7 +164,7 @@ TEST(Stream, LiveRunAt50xOverLoopbackDeliversEveryFrameInOrderBitExactly) {
   net::UdpSocket tx(net::Endpoint{net::kLoopbackAddress, 0});
   StreamOptions options;
   options.speed = 50.0;  // 3000 frames/s, 6000 datagrams/s
-  options.time_code_origin_ms = time_of_day_ms();
+  options.time_code_origin_ms = 45'296'789;  // 12:34:56.789: a receiver takes time codes since midnight too
   const auto n = static_cast<std::size_t>(recording.n_frames());
   MvnReceiver receiver({.expect_joint_angles = true});
   std::vector<BodyFrame> frames;
@@ -138,14 +193,14 @@ TEST(Stream, LoopKeepsCountersAndTimeCodeIncreasing) {
   const std::int64_t n = recording.n_frames();
   StreamOptions options;
   options.loop = true;
-  options.time_code_origin_ms = 86'400'000u - 1000u;  // one second before midnight: the time code wraps
+  options.time_code_origin_ms = 86'400'000u - 1000u;  // since the start: no wrap at midnight
   BodyFrame frame, first;
   read_stream_frame(recording, options, n + 3, frame);
   read_frame(recording, 3, first);
   EXPECT_EQ(frame.sample_counter, static_cast<std::uint32_t>(n + 3));
   EXPECT_TRUE(testing::bits_equal("position", frame.segment_position_m, first.segment_position_m));
   const std::int64_t offset_ms = std::llround(static_cast<double>(n + 3) * 1000.0 / 60.0);
-  EXPECT_EQ(frame.time_code_ms, static_cast<std::uint32_t>(offset_ms - 1000));
+  EXPECT_EQ(frame.time_code_ms, static_cast<std::uint32_t>(86'400'000 - 1000 + offset_ms));
 
   net::UdpSocket rx = receiver_socket();
   net::UdpSocket tx(net::Endpoint{net::kLoopbackAddress, 0});

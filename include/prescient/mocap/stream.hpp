@@ -4,8 +4,11 @@
 #include <atomic>
 #include <cstdint>
 #include <functional>
+#include <optional>
+#include <string_view>
 
 #include "prescient/mocap/frame.hpp"
+#include "prescient/mocap/mvn_protocol.hpp"
 #include "prescient/mocap/recording.hpp"
 #include "prescient/net/udp_socket.hpp"
 
@@ -28,13 +31,31 @@ class MonotonicClock final : public Clock {
   bool sleep_until_ns(std::int64_t deadline_ns) override;
 };
 
+// how a stream lays out its datagrams: this project's own layout, or one of the ways other MVN versions send
+enum class StreamLayout : std::uint8_t {
+  kCurrent,          // the current header, one datagram per message, the 22 joints
+  kLegacyHeader,     // the pre-2019 header: bytes 17-23 reserved (zero)
+  kErgonomicJoints,  // MXTP20 with the 6 ergonomic joint angles after the 22 joints (28 items)
+  kFingerPart,       // MXTP02 in two datagrams: the 23 body segments, then 40 finger-tracking segments
+  kMixed,            // frame k in the (k mod 5)-th of: the four above, then all three at once (a legacy header,
+                     // ergonomic joints and a finger part)
+  kCount
+};
+// "current", "legacy-header", "ergonomic-joints", "finger-part", "mixed"
+const char* to_string(StreamLayout layout);
+// the layout named (as to_string writes it), or nothing
+std::optional<StreamLayout> parse_stream_layout(std::string_view name);
+// the encoding of frame k of a stream in that layout
+EncodeLayout encode_layout(StreamLayout layout, std::int64_t k);
+
 // how a recording is played
 struct StreamOptions {
   double speed = 1.0;                     // x real time: frame k is due k / (rate_hz x speed) after the start
   bool loop = false;                      // start over at the end (sample counter and time code keep increasing)
   std::int64_t max_frames = -1;           // stop after this many frames; -1: the recording's length (forever with loop)
   std::uint8_t character_id = 0;          // the header's character ID
-  std::uint32_t time_code_origin_ms = 0;  // time code of frame 0 [ms since the start of the day]
+  std::uint32_t time_code_origin_ms = 0;  // time code of frame 0 [ms]: 0, the start of the recording (the spec)
+  StreamLayout layout = StreamLayout::kCurrent;
   double progress_interval_s = 1.0;       // on_progress is called at most this often (wall time)
 };
 
@@ -57,14 +78,12 @@ struct StreamStats {
 };
 
 // [out] frame: frame k of the stream: recording frame k mod n_frames, with sample_counter = k (mod 2^32) and
-// time_code_ms = origin + round(1000 k / rate_hz), modulo one day (86 400 000 ms). The time code follows the
-// recording's time, not the wall clock, whatever the speed.
+// time_code_ms = origin + round(1000 k / rate_hz) (mod 2^32): ms since the start of the recording, as the MVN
+// specification has it. The time code follows the recording's time, not the wall clock, whatever the speed.
 void read_stream_frame(const Recording& recording, const StreamOptions& options, std::int64_t k, BodyFrame& frame);
 
-// the time code of now since the start of the current UTC day [ms], for StreamOptions::time_code_origin_ms
-std::uint32_t time_of_day_ms();
-
-// sends the frames of a recording to `to` (read_stream_frame, encode_sample: 02, then 20 with joint angles),
+// sends the frames of a recording to `to` (read_stream_frame, encode_sample in encode_layout(options.layout, k):
+// 02, then 20 with joint angles),
 // each frame at its absolute deadline first + k / (rate_hz x speed). A frame that is late is sent at once, never
 // skipped, and the next deadlines do not move. Stops after the last frame (max_frames, or the recording's end
 // without loop) or when *stop becomes true. Calls on_progress (when set) at most every progress_interval_s.
