@@ -185,6 +185,25 @@ TEST(MvnLayouts, FingerPartAfterTheBodyIsTakenAndSkippedNotStale) {
   EXPECT_EQ(c.items_skipped_by(SkippedItem::kPropOrFingerSegment), 160u);
 }
 
+TEST(MvnLayouts, BodyAndFortyFingerSegmentsInOneDatagramAreRead) {
+  // what a suit with finger tracking sends in one datagram: 63 items (Xsens' driver tests count 63 in its capture)
+  const BodyFrame f = layout_frame(350);
+  for (const bool legacy : {false, true}) {
+    SpecHeader h = header_of(2, f, legacy);
+    if (!legacy) h.finger_segments = 40;
+    SpecDatagram d(h);
+    for (int s = 0; s < kSegmentCount; ++s) d.pose_of(static_cast<std::uint32_t>(s + 1), f, s);
+    for (int i = 0; i < 40; ++i) d.pose_of(static_cast<std::uint32_t>(24 + i), f, i < 20 ? 14 : 10);
+    const Bytes b = d.bytes();
+    ASSERT_EQ(b[11], 63);
+    MvnMessage m;
+    ASSERT_EQ(parse_datagram(b, m), DatagramStatus::kOk) << legacy;
+    EXPECT_TRUE(m.segments.all());
+    EXPECT_TRUE(testing::bits_equal("position", m.values.segment_position_m, f.segment_position_m));
+    EXPECT_EQ(skipped(m, SkippedItem::kPropOrFingerSegment), 40u);
+  }
+}
+
 TEST(MvnLayouts, LaterPartsAreTakenOnceAndMustMatchTheirSample) {
   MvnReceiver receiver({.max_logs_per_s = 0});
   BodyFrame out;
