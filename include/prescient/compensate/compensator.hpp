@@ -17,7 +17,7 @@
 // A Compensator is const after construction (the task library and the configuration); everything a run
 // changes lives in CompensatorState, preallocated by make_state(): step() allocates nothing.
 // Deadline: step() is meant to run inside a 100 Hz control tick; its cost is O(new packets * N * K^2) plus, once
-// per motion and every refine period, a speed re-estimate (see README for the measured figures).
+// per motion and every refine period, a speed re-estimate (docs/speed.md has the measured figures).
 #pragma once
 
 #include <array>

@@ -1,7 +1,7 @@
 // eval/compensation.hpp: the delay experiments replayed offline (Table S2, Fig. 6, Fig. 7) — a motion sent as
 // 100 Hz command packets through the link model, compensated tick by tick, compared with what the operator did.
 //
-// Errors (README, "How the compensation is measured"): at operator time s the operator's command is y(s) and
+// Errors (docs/compensation.md, "How the compensation is measured"): at operator time s the operator's command is y(s) and
 // the operator sees the robot as it was tau_b earlier. Compensated error: y(s) - r_comp(s - tau_b), where r_comp is
 // the compensator's reference; delayed error: y(s) - r_delayed(s - tau_b), the newest received command a robot
 // without compensation executes. Shifting the compensated reference by tau_b is the paper's temporal realignment

@@ -76,7 +76,8 @@ std::string format_table(const PredictionReport& report);
 // the paper's Table S1 layout: its 13 trajectories (those present), the four portions as mean +- std of the RMS
 // error over the rest of the motion, and whether each row falls from no obs to 1/2 motion
 std::string format_table_s1(const PredictionReport& report);
-// the report as JSON (records as in the README)
+// the report as JSON: split, recognition accuracy, every record (the rows of docs/prediction.md's tables) and
+// every motion's outcome
 std::string to_json(const PredictionReport& report);
 
 }  // namespace prescient::eval

@@ -10,7 +10,7 @@
 //                     (10 x 1 ms physics) -> state packet; deadline = the tick's work ends before the next tick
 //   render thread   : at frame_rate_hz of simulated time, a snapshot of the plant -> both cameras side by side ->
 //                     the frame id painted -> VP8/RTP (video module) -> the peer, off the control thread
-// The compensator runs off the control thread because a recognition attempt costs milliseconds (README): the
+// The compensator runs off the control thread because a recognition attempt costs milliseconds (docs/speed.md): the
 // control tick never waits for it, and a late predictor is covered by its own future buffer.
 #pragma once
 
