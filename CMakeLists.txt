@@ -332,17 +332,17 @@ if(PRESCIENT_BUILD_TESTS)
   set_tests_properties(cli.operator_refuses_missing_input PROPERTIES PASS_REGULAR_EXPRESSION "absent_motions.*exit=2"
                        FAIL_REGULAR_EXPRESSION "half-written")
   # Xsens MVN streams as every MVN version sends them (issue 14, docs/mocap.md): mocap-stream's mixed layout (the
-  # legacy header, 28 joint-angle items, a finger part) into mocap-receive, every datagram taken and counted
-  add_test(NAME cli.mocap_receive_mixed_layouts
-           COMMAND sh -c "\"$<TARGET_FILE:prescient_cli>\" mocap-receive --port 47421 --bind 127.0.0.1 --expect-joints --timeout 1 --quiet --max-logs-per-s 0 & sleep 0.3; \"$<TARGET_FILE:prescient_cli>\" mocap-stream \"${PRESCIENT_DATA_DIR}/putaside_box/p7.csv\" --joints \"${PRESCIENT_DATA_DIR}/putaside_box/7.csv\" --to 127.0.0.1:47421 --mvn-layout mixed --speed 20 --quiet >/dev/null; wait")
+  # legacy header, 28 joint-angle items, a finger part) into mocap-receive, every datagram taken and counted, and
+  # into operator --mvn-listen, frames retargeted (only the joint angles it does not assemble refused); ephemeral ports
+  add_test(NAME cli.mocap_receive_mixed_layouts COMMAND sh "${CMAKE_CURRENT_SOURCE_DIR}/tests/mocap/cli_mixed_layouts.sh"
+           receive "$<TARGET_FILE:prescient_cli>" "${PRESCIENT_DATA_DIR}" "${cli_dir}")
   set_tests_properties(cli.mocap_receive_mixed_layouts PROPERTIES TIMEOUT 30 PASS_REGULAR_EXPRESSION
                        "datagrams=494.accepted=494.frames=206.frames_dropped=0.rejected=0.header_layouts=current,legacy.accepted_current_header=289.accepted_legacy_header=205.parts_after_frame=0.items_skipped=3772.items_skipped_prop-or-finger-segment=3280.items_skipped_other-body-joint=492.*time_code_first_ms=0.time_code_last_ms=3417")
-  # the operator's live input (--mvn-listen) retargets frames from the same mixed stream: no datagram refused for
-  # its layout (only the joint angles it does not assemble), legacy headers and finger parts taken
-  add_test(NAME cli.operator_mvn_listen_mixed_layouts
-           COMMAND sh -c "rm -rf \"${cli_dir}/op_mvn\"; \"$<TARGET_FILE:prescient_cli>\" operator --mvn-listen 127.0.0.1:47422 --relay 127.0.0.1:47423 --listen 127.0.0.1:0 --duration 1 --mvn-timeout 1 --tail-s 0 --out \"${cli_dir}/op_mvn\" --quiet >/dev/null 2>&1 & sleep 1; \"$<TARGET_FILE:prescient_cli>\" mocap-stream \"${PRESCIENT_DATA_DIR}/putaside_box/p7.csv\" --joints \"${PRESCIENT_DATA_DIR}/putaside_box/7.csv\" --to 127.0.0.1:47422 --mvn-layout mixed --frames 90 --quiet >/dev/null; wait; tr -d ' \\n' < \"${cli_dir}/op_mvn/operator_summary.json\"")
+  add_test(NAME cli.operator_mvn_listen_mixed_layouts COMMAND sh
+           "${CMAKE_CURRENT_SOURCE_DIR}/tests/mocap/cli_mixed_layouts.sh" operator "$<TARGET_FILE:prescient_cli>"
+           "${PRESCIENT_DATA_DIR}" "${cli_dir}")
   set_tests_properties(cli.operator_mvn_listen_mixed_layouts PROPERTIES TIMEOUT 30 PASS_REGULAR_EXPRESSION
-                       "\"live\":{\"accepted_by_header_layout\":{\"current\":[1-9][0-9]*,\"legacy\":[1-9][0-9]*},\"datagrams\":[0-9]+,\"datagrams_rejected\":[0-9]+,\"first_frame_s\":[0-9.e+-]+,\"frames\":[1-9][0-9]*,\"frames_dropped\":0,\"invalid_frames\":0,\"items_skipped\":{\"prop-or-finger-segment\":[1-9][0-9]*},\"listen\":\"127.0.0.1:47422\",\"parts_after_frame\":[1-9][0-9]*,\"rejected_by_reason\":{\"not-expected\":[1-9][0-9]*}}")
+                       "\"live\":{\"accepted_by_header_layout\":{\"current\":[1-9][0-9]*,\"legacy\":[1-9][0-9]*},\"datagrams\":[0-9]+,\"datagrams_rejected\":[0-9]+,\"first_frame_s\":[0-9.e+-]+,\"frames\":[1-9][0-9]*,\"frames_dropped\":0,\"invalid_frames\":0,\"items_skipped\":{\"prop-or-finger-segment\":[1-9][0-9]*},\"listen\":\"127.0.0.1:[1-9][0-9]*\",\"parts_after_frame\":[1-9][0-9]*,\"rejected_by_reason\":{\"not-expected\":[1-9][0-9]*}}")
   add_test(NAME cli.robot_help COMMAND prescient_cli robot --help)
   set_tests_properties(cli.robot_help PROPERTIES PASS_REGULAR_EXPRESSION "--hold-after")
   add_test(NAME cli.robot_refuses_missing_library

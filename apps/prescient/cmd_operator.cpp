@@ -193,7 +193,7 @@ void register_operator(CLI::App& app) {
     const runtime::Schedule& s = node.schedule();
     if (config.live) {
       std::fprintf(stderr, "operator: live MVN input on %s, %d signals, to relay %s from %s%s\n",
-                   config.live->listen.to_string().c_str(), s.n_signals(), config.relay.to_string().c_str(),
+                   node.mvn_endpoint().to_string().c_str(), s.n_signals(), config.relay.to_string().c_str(),
                    node.local_endpoint().to_string().c_str(), config.key.empty() ? "" : " (HMAC)");
     } else {
       std::fprintf(stderr, "operator: %zu motion(s), %d signals, %.1f s, to relay %s from %s%s\n", s.motions.size(),
