@@ -1,11 +1,15 @@
-// tests/runtime/demo_test.cpp: the demo's metrics of an operator log, on a hand-made log with known errors.
+// tests/runtime/demo_test.cpp: the demo's metrics of an operator log, on a hand-made log with known errors; the
+// report's shipped files (data/demo) refused, naming the file, before any session starts.
 #include "prescient/runtime/demo.hpp"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <filesystem>
+#include <functional>
 #include <fstream>
+#include <sstream>
+#include <string>
 
 #include "prescient/core/error.hpp"
 
@@ -67,6 +71,66 @@ TEST(SessionMetrics, AMalformedLogNamesItsLineAndColumn) {
     EXPECT_EQ(e.line(), 3);
     EXPECT_EQ(e.column(), 4);
   }
+}
+
+// a copy of the shipped data/demo (the report's template and plot scripts) under a fresh data folder, whose
+// template's text goes through edit
+std::filesystem::path demo_data_copy(const std::string& name, const std::function<std::string(std::string)>& edit) {
+  namespace fs = std::filesystem;
+  const fs::path data = fs::temp_directory_path() / ("prescient_demo_data_" + name);
+  fs::remove_all(data);
+  fs::create_directories(data / "demo");
+  for (const char* f : {"session_plot.py", "summary_plot.py"})
+    fs::copy_file(fs::path(PRESCIENT_DATA_DIR) / "demo" / f, data / "demo" / f);
+  std::stringstream text;
+  text << std::ifstream(fs::path(PRESCIENT_DATA_DIR) / "demo" / "report.html.in").rdbuf();
+  std::ofstream(data / "demo" / "report.html.in") << edit(text.str());
+  return data;
+}
+
+// run_demo's error on a data folder; nothing may have run (out_dir is not even created)
+std::string demo_error(const std::filesystem::path& data, const std::string& name) {
+  DemoConfig cfg;
+  cfg.data_dir = data.string();
+  cfg.out_dir = (std::filesystem::temp_directory_path() / ("prescient_demo_out_" + name)).string();
+  std::filesystem::remove_all(cfg.out_dir);
+  bool progressed = false;
+  try {
+    run_demo(cfg, [&](const std::string&) { progressed = true; });
+  } catch (const core::InputError& e) {
+    EXPECT_FALSE(progressed);
+    EXPECT_FALSE(std::filesystem::exists(cfg.out_dir));
+    return e.what();
+  }
+  ADD_FAILURE() << "no error";
+  return {};
+}
+
+TEST(DemoFiles, AMissingTemplateIsRefusedNamingTheFileBeforeAnySession) {
+  const std::filesystem::path data = demo_data_copy("missing", [](std::string t) { return t; });
+  std::filesystem::remove(data / "demo" / "report.html.in");
+  const std::string message = demo_error(data, "missing");
+  EXPECT_NE(message.find((data / "demo" / "report.html.in").string()), std::string::npos) << message;
+}
+
+TEST(DemoFiles, AMissingPlotScriptIsRefusedNamingTheFile) {
+  const std::filesystem::path data = demo_data_copy("script", [](std::string t) { return t; });
+  std::filesystem::remove(data / "demo" / "summary_plot.py");
+  const std::string message = demo_error(data, "script");
+  EXPECT_NE(message.find("summary_plot.py"), std::string::npos) << message;
+}
+
+TEST(DemoFiles, ATemplateWithAnUnknownOrWithoutAPlaceholderIsRefused) {
+  const std::filesystem::path unknown = demo_data_copy("unknown", [](std::string t) { return t + "@NO_SUCH@\n"; });
+  std::string message = demo_error(unknown, "unknown");
+  EXPECT_NE(message.find("report.html.in"), std::string::npos) << message;
+  EXPECT_NE(message.find("@NO_SUCH@"), std::string::npos) << message;
+  const std::filesystem::path lacking = demo_data_copy("lacking", [](std::string t) {
+    const std::size_t at = t.find("@FAULT@\n");
+    return at == std::string::npos ? t : t.erase(at, 8);
+  });
+  message = demo_error(lacking, "lacking");
+  EXPECT_NE(message.find("@FAULT@"), std::string::npos) << message;
 }
 
 }  // namespace

@@ -10,8 +10,9 @@
 //                      (the operator's log: what it did next to what it saw, per played-out state)
 //   fault session   <- compensated, relay with loss, jitter, an outage and forged packets
 //   report.html     <- metrics table, Fig. 6 / Fig. 7 style plots, latency per stage, deadline misses, videos
+//                      (the template and the plot scripts are shipped files: DemoConfig::data_dir/demo/)
 //
-// Metrics (README "How the demo measures"): at each state the operator's jitter buffer plays out (operator time s),
+// Metrics (docs/system.md, "How the demo measures"): at each state the operator's jitter buffer plays out (operator time s),
 // the error is |y_op(s) - y_seen(s)|: the operator's own command now against the robot's measured signal as the
 // state that arrived shows it. Per motion, the RMS over the motion's samples ("all") and over those whose state
 // was sampled after the compensated run's transition ended ("after"; the same motion-time window for the delayed
