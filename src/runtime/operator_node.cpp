@@ -59,21 +59,11 @@ int ticks_of(double seconds, double rate_hz) { return static_cast<int>(std::lrou
 // the min-jerk profile 10 s^3 - 15 s^4 + 6 s^5 over s in [0, 1]
 double min_jerk(double s) { return s * s * s * (10.0 + s * (-15.0 + 6.0 * s)); }
 
-}  // namespace
-
-Schedule build_schedule(const std::vector<core::Motion>& motions, const ScheduleConfig& config) {
-  if (motions.empty()) throw core::InputError("schedule", "no motion to schedule");
-  if (!std::isfinite(config.rate_hz) || config.rate_hz <= 0.0) {
-    throw core::InputError("schedule", fmt::format("rate must be finite and > 0 Hz, got {}", config.rate_hz));
-  }
+// every motion checked (the first one's signals in the same order, finite samples) and resampled to the command
+// rate
+std::vector<core::Trajectory> resampled_motions(const std::vector<core::Motion>& motions, double rate_hz) {
   const core::Trajectory& first = motions.front().trajectory;
   const int n = first.n_signals();
-  if (n < 1) throw core::InputError(first.source, "no signal to command");
-  if (n > net::kMaxCommandValues) {
-    throw core::InputError(first.source, fmt::format("{} signals, more than a command carries ({})", n,
-                                                     net::kMaxCommandValues));
-  }
-  // check every motion and resample it to the command rate
   std::vector<core::Trajectory> resampled;
   resampled.reserve(motions.size());
   for (const core::Motion& motion : motions) {
@@ -96,8 +86,26 @@ Schedule build_schedule(const std::vector<core::Motion>& motions, const Schedule
         }
       }
     }
-    resampled.push_back(t.n_samples() > 1 ? core::resample_uniform(t, config.rate_hz) : t);
+    resampled.push_back(t.n_samples() > 1 ? core::resample_uniform(t, rate_hz) : t);
   }
+  return resampled;
+}
+
+}  // namespace
+
+Schedule build_schedule(const std::vector<core::Motion>& motions, const ScheduleConfig& config) {
+  if (motions.empty()) throw core::InputError("schedule", "no motion to schedule");
+  if (!std::isfinite(config.rate_hz) || config.rate_hz <= 0.0) {
+    throw core::InputError("schedule", fmt::format("rate must be finite and > 0 Hz, got {}", config.rate_hz));
+  }
+  const core::Trajectory& first = motions.front().trajectory;
+  const int n = first.n_signals();
+  if (n < 1) throw core::InputError(first.source, "no signal to command");
+  if (n > net::kMaxCommandValues) {
+    throw core::InputError(first.source, fmt::format("{} signals, more than a command carries ({})", n,
+                                                     net::kMaxCommandValues));
+  }
+  const std::vector<core::Trajectory> resampled = resampled_motions(motions, config.rate_hz);
 
   const double rate = config.rate_hz;
   const int lead = ticks_of(config.lead_s, rate), reposition = ticks_of(config.reposition_s, rate);
