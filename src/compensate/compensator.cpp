@@ -61,10 +61,14 @@ Compensator::Compensator(const promp::TaskLibrary& library, CompensatorConfig co
     throw std::invalid_argument("compensator: tick must be > 0 and the backward delay finite, >= 0 and < max_delay_s");
   if (config_.delay_window < 1 || config_.future_samples < 1 || config_.capacity < 16)
     throw std::invalid_argument("compensator: delay_window, future_samples >= 1 and capacity >= 16 required");
-  hands_ = promp::hand_columns(library_.tasks.front().signals);
+  layout_ = promp::signal_layout(library_);
+  // the onset, the speed search and the divergence test (S29) all watch the hands: a library without one would
+  // leave the compensator delayed forever
+  layout_.require_a_hand("the compensator");
+  hands_ = layout_.hand_groups();
   blend_scale_.resize(n_signals_);
   for (int s = 0; s < n_signals_; ++s) {
-    const std::string& u = library_.tasks.front().units[static_cast<std::size_t>(s)];
+    const std::string& u = layout_[s].unit;
     // S28: Delta y in mm for Cartesian signals, in deg x 10^-1 (tenths of a degree) for postures
     blend_scale_(s) = u == "rad" ? 1800.0 / 3.14159265358979323846 : u == "deg" ? 10.0 : 1000.0;
   }

@@ -67,7 +67,7 @@ void evaluate_motion(const promp::TaskLibrary& library, const core::Motion& moti
   // detected"), as the compensator does; a recording whose hands never pass the onset speed starts at 0
   promp::RecognitionOptions recognition = options.recognition;  // the compensator's defaults
   if (recognition.alpha_columns.empty()) recognition.alpha_columns = promp::default_alpha_columns(library);
-  const int onset = promp::detect_onset(traj, promp::hand_columns(library.tasks.front().signals), library.options.onset_speed);
+  const int onset = promp::detect_onset(traj, promp::signal_layout(library).hand_groups(), library.options.onset_speed);
   const double t_onset = onset > 0 ? t_rel(onset) : 0.0;
   outcome.onset_s = t_onset;
 

@@ -109,7 +109,8 @@ RecognitionWorkspace make_workspace(const TaskLibrary& library) {
 std::vector<int> default_alpha_columns(const TaskLibrary& library) {
   std::vector<int> columns;
   if (library.tasks.empty()) return columns;
-  for (int c : hand_columns(library.tasks.front().signals))
+  const core::SignalLayout layout = signal_layout(library);
+  for (int c : layout.hand_groups())
     for (int k = 0; k < 3; ++k) columns.push_back(c + k);
   return columns;
 }

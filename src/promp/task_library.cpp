@@ -57,15 +57,10 @@ void fit_signals(TaskModel& task, const std::vector<const core::Motion*>& demos,
 
 }  // namespace
 
-std::vector<int> hand_columns(const std::vector<std::string>& signals) {
-  std::vector<int> columns;
-  for (const char* g : {"right_hand", "left_hand"}) {
-    const std::string x = std::string(g) + "_x";
-    for (std::size_t i = 0; i + 2 < signals.size(); ++i)
-      if (signals[i] == x && signals[i + 1] == std::string(g) + "_y" && signals[i + 2] == std::string(g) + "_z")
-        columns.push_back(static_cast<int>(i));
-  }
-  return columns;
+core::SignalLayout signal_layout(const TaskLibrary& library, const std::string& source) {
+  if (library.tasks.empty()) throw core::InputError(source, "the task library has no task");
+  const TaskModel& first = library.tasks.front();
+  return core::SignalLayout(first.signals, first.units, source);
 }
 
 TaskModel train_task(const std::string& name, const std::vector<const core::Motion*>& demos,
@@ -95,7 +90,7 @@ TaskModel train_task(const std::string& name, const std::vector<const core::Moti
   std::vector<double> rates;
   for (double d : durations) rates.push_back(1.0 / d);
   fit_signals(task, demos, rates, options);
-  const std::vector<int> hands = hand_columns(task.signals);
+  const std::vector<int> hands = core::SignalLayout(task.signals, task.units, first.source).hand_groups();
   double onset_sum = 0.0;
   int onsets = 0;
   for (const core::Motion* m : demos) {

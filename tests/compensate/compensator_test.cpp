@@ -15,6 +15,7 @@
 
 #include "compensate/compensate_test_util.hpp"
 #include "prescient/compensate/compensator.hpp"
+#include "prescient/core/error.hpp"
 
 namespace prescient::compensate {
 namespace {
@@ -79,6 +80,34 @@ Anticipation anticipation(const TickLog& r, const Script& s, double motion_end_s
   a.delayed_rms = std::sqrt(a.delayed_rms / a.ticks);
   a.closer_share = static_cast<double>(closer) / a.ticks;
   return a;
+}
+
+// ----------------------------------------------------------------------------------------------- layout
+
+TEST(CompensatorLayout, ALibraryWithoutAHandIsRefusedNamingWhatItHas) {
+  // the shared library with its hands renamed: the onset, the speed search and the fallback would see nothing,
+  // and the compensator would stay delayed forever
+  promp::TaskLibrary no_hands = library();
+  for (promp::TaskModel& task : no_hands.tasks)
+    for (std::string& name : task.signals)
+      if (name.find("_hand_") != std::string::npos) name.replace(name.find("_hand_"), 6, "_wrist_");
+  try {
+    const Compensator c(no_hands, config_with(0.5));
+    FAIL() << "a library without hands was accepted";
+  } catch (const core::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("the compensator needs a hand (right_hand_x/y/z or left_hand_x/y/z"),
+              std::string::npos)
+        << e.what();
+  }
+  // one hand is enough, and the layout says which signal is what
+  promp::TaskLibrary right_only = library();
+  for (promp::TaskModel& task : right_only.tasks)
+    for (std::string& name : task.signals)
+      if (name.starts_with("left_hand_")) name.replace(0, 9, "left_palm");
+  const Compensator c(right_only, config_with(0.5));
+  EXPECT_EQ(c.layout().hand_groups(), std::vector<int>{0});
+  EXPECT_EQ(c.layout()[6].kind, core::SignalKind::kWaistHeight);
+  EXPECT_EQ(c.layout()[8].unit, "rad");
 }
 
 // ----------------------------------------------------------------------------------------------- packets

@@ -281,19 +281,6 @@ TEST(TaskLibrary, TrainTaskMapsEachDemoToTheUnitPhase) {
   }
 }
 
-TEST(TaskLibrary, HandColumnsFindsBothHandGroups) {
-  EXPECT_EQ(hand_columns({"waist_z", "right_hand_x", "right_hand_y", "right_hand_z", "left_hand_x", "left_hand_y",
-                          "left_hand_z"}),
-            (std::vector<int>{1, 4}));
-  // right first whatever the column order
-  EXPECT_EQ(hand_columns({"left_hand_x", "left_hand_y", "left_hand_z", "right_hand_x", "right_hand_y", "right_hand_z"}),
-            (std::vector<int>{3, 0}));
-  EXPECT_EQ(hand_columns({"right_hand_x", "right_hand_y"}), std::vector<int>{});
-  EXPECT_EQ(hand_columns({"right_hand_x", "right_hand_z", "right_hand_y"}), std::vector<int>{});
-  EXPECT_EQ(hand_columns({"com_x", "com_y", "com_z"}), std::vector<int>{});
-  EXPECT_EQ(hand_columns({}), std::vector<int>{});
-}
-
 TEST(TaskLibrary, OnsetDelayIsTheMeanTimeToTheFirstFastHandSample) {
   // at rest, then 0.5 m/s in y from sample 30 (0.3 s) and from sample 50 (0.5 s): onset delays 0.3 and 0.5 s
   std::vector<core::Motion> demos(2);

@@ -180,9 +180,13 @@ struct TickOutput {
 // the engine: a task library and a configuration, both fixed
 class Compensator {
  public:
+  // throws core::InputError when the library has no hand (right_hand_x/y/z or left_hand_x/y/z: the onset, the
+  // speed search and the fallback watch them) or an invalid signal layout, std::invalid_argument on a bad config
   Compensator(const promp::TaskLibrary& library, CompensatorConfig config);
 
   const promp::TaskLibrary& library() const { return library_; }
+  // what each signal of a command packet is (the library's layout)
+  const core::SignalLayout& layout() const { return layout_; }
   const CompensatorConfig& config() const { return config_; }
   int n_signals() const { return n_signals_; }
 
@@ -210,6 +214,7 @@ class Compensator {
   bool diverging(CompensatorState& s) const;
 
   promp::TaskLibrary library_;
+  core::SignalLayout layout_;         // the library's signals
   CompensatorConfig config_;
   int n_signals_ = 0;
   std::vector<int> hands_;            // first column of each hand xyz group

@@ -4,6 +4,7 @@
 #include <string>
 #include <vector>
 
+#include "prescient/core/signal_layout.hpp"
 #include "prescient/core/trajectory.hpp"
 #include "prescient/promp/promp.hpp"
 
@@ -23,8 +24,6 @@ struct TaskModel {
                                      // faster than onset_speed), over the demonstrations where one is found
 };
 
-// the column of the first axis of every end-effector group (right_hand_x, left_hand_x) present in a signal list
-std::vector<int> hand_columns(const std::vector<std::string>& signals);
 
 // how a library is learned
 struct TrainOptions {
@@ -51,6 +50,10 @@ struct TaskLibrary {
   // index of a task by name, -1 when absent
   int find(const std::string& name) const;
 };
+
+// what the library's signals are (kinds, hand groups, units), validated: the one layout the compensator, the
+// robot and the experiments take from a library. Throws core::InputError naming `source` on an invalid one.
+core::SignalLayout signal_layout(const TaskLibrary& library, const std::string& source = "the task library");
 
 // learns one task from its demonstrations (each motion's samples mapped to phase (t - t_first) / duration)
 TaskModel train_task(const std::string& name, const std::vector<const core::Motion*>& demos,
