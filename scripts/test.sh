@@ -34,7 +34,7 @@ PKG_CONFIG_LIBDIR=/nonexistent cmake -S . -B build-engine -G Ninja -DCMAKE_BUILD
 for off in sim video runtime; do
   grep -q "module $off OFF" "$engine_log" || { cat "$engine_log"; echo "engine tree: module $off not switched off"; exit 1; }
 done
-cmake --build build-engine -j"$jobs" --target prescient_engine test_core test_promp test_compensate
+cmake --build build-engine -j"$jobs" --target prescient_core prescient_promp prescient_compensate test_core test_promp test_compensate
 for t in core promp compensate; do ./build-engine/test_$t --gtest_brief=1; done
 prefix=$(mktemp -d)
 cmake --install build-engine --component engine --prefix "$prefix" >/dev/null

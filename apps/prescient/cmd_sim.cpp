@@ -28,7 +28,6 @@ struct SimArgs {
   std::string references;
   std::string out;
   bool video = false;
-  bool no_feed_forward = false;
   std::string dump_qp;
   std::vector<std::string> all;
   std::string json;
@@ -201,7 +200,6 @@ void run_one(const SimArgs& a) {
   wbc::WholeBodyController controller(plant.model());
 
   wbc::SimulationOptions options;
-  options.feed_forward = !a.no_feed_forward;
   std::vector<wbc::QpRecord> qps;
   if (!a.dump_qp.empty()) {
     options.on_tick = [&qps](const wbc::QpProblem& p, const wbc::QpResult& r, wbc::ControlStatus status) {
@@ -270,7 +268,6 @@ void run_all(const SimArgs& a) {
     Totals set;
     for (const NamedReference& ref : load_references(path, a.rate_hz)) {
       wbc::SimulationOptions options;
-      options.feed_forward = !a.no_feed_forward;
       const wbc::SimulationReport r = wbc::simulate(ref.trajectory, plant, controller, options);
       print_line(ref.name, r);
       std::fflush(stdout);
@@ -319,8 +316,6 @@ void register_sim(CLI::App& app) {
   cmd->add_option("--references", a->references, "one motion to play");
   cmd->add_option("-o,--out", a->out, "output folder (with --references)");
   cmd->add_flag("--video", a->video, "render both cameras offscreen into WebM videos (gst-launch-1.0)");
-  cmd->add_flag("--no-feed-forward", a->no_feed_forward,
-                "feed no reference rate forward, as `prescient robot` does (to replay the ref_* columns of its log)");
   cmd->add_option("--dump-qp", a->dump_qp, "write every controller QP as JSON Lines (qp-solve's format)");
   cmd->add_option("--all", a->all, "dataset folders: play every motion, print per-motion and total figures")
       ->excludes("--references");

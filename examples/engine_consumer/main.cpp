@@ -1,5 +1,6 @@
 // engine_consumer: load a task library, play one of its tasks' mean motion as an operator 0.4 s away, print what
 // the compensator tells the robot to do. Usage: engine_consumer MODEL.json
+#include <algorithm>
 #include <cstdio>
 #include <exception>
 #include <vector>
@@ -28,8 +29,9 @@ int main(int argc, char** argv) try {
   pc::CompensatorState state = compensator.make_state(motion.row(0).transpose());
   pc::TickOutput out = compensator.make_output();
   const int lag = static_cast<int>(tau_f_s / tick_s);  // each command arrives tau_f after it was captured
-  std::printf("task '%s', %d signals; %s: delayed, reference, ahead of the command by\n", task.name.c_str(),
-              compensator.n_signals(), library.tasks.front().signals.front().c_str());
+  std::printf("task '%s', %d signals; %s: the delayed command, the reference sent, the operator's command at\n"
+              "t + tau_b (what the reference should anticipate)\n",
+              task.name.c_str(), compensator.n_signals(), task.signals.front().c_str());
   for (int i = 0; i < n; ++i) {
     std::vector<pc::CommandPacket> arrived;
     if (i >= lag) {
@@ -42,8 +44,9 @@ int main(int argc, char** argv) try {
     }
     compensator.step(state, arrived, i * tick_s, out);
     if (i % 50 == 0 && out.valid) {
-      std::printf("t %5.2f s  %-12s  %8.4f  %8.4f  tau_f %.2f s\n", i * tick_s, pc::mode_name(out.mode),
-                  out.delayed(0), out.reference(0), out.tau_f_s);
+      const int ahead = std::min(n - 1, i + static_cast<int>(config.backward_delay_s / tick_s));
+      std::printf("t %5.2f s  %-12s  %8.4f  %8.4f  %8.4f  tau_f %.2f s\n", i * tick_s, pc::mode_name(out.mode),
+                  out.delayed(0), out.reference(0), motion(ahead, 0), out.tau_f_s);
     }
   }
   return 0;

@@ -7,7 +7,6 @@
 #include <vector>
 
 #include "prescient/core/trajectory.hpp"
-#include "prescient/runtime/robot_node.hpp"
 #include "prescient/sim/plant.hpp"
 #include "prescient/wbc/controller.hpp"
 #include "prescient/wbc/simulate.hpp"
@@ -15,39 +14,39 @@
 namespace prescient::runtime {
 namespace {
 
-// the robot's signals (the log's columns) when it plays `reference` (n_ticks x N, the log's ticks)
-Eigen::MatrixXd played(const eval::ReplayLog& log, const Eigen::MatrixXd& reference) {
-  core::Trajectory ref;
-  ref.source = "the offline replay's references";
-  ref.time_s = log.time_s;
-  ref.values = reference;
-  ref.names = log.signals;
-  ref.units = log.units;
+core::Trajectory replay_trajectory(const eval::ReplayLog& log, const Eigen::MatrixXd& values, const char* what) {
+  core::Trajectory t;
+  t.source = std::string("the offline replay's ") + what;
+  t.time_s = log.time_s;
+  t.values = values;
+  t.names = log.signals;
+  t.units = log.units;
+  return t;
+}
+
+// the robot's signals (the log's columns) when it plays `reference` beside the delayed command (n_ticks x N, the
+// log's ticks) through the robot's tick
+Eigen::MatrixXd played(const eval::ReplayLog& log, const Eigen::MatrixXd& reference, bool anticipate_balance) {
+  const core::Trajectory ref = replay_trajectory(log, reference, "references");
+  const core::Trajectory delayed = replay_trajectory(log, log.delayed, "delayed commands");
   sim::Plant plant;
   wbc::WholeBodyController controller(plant.model());
   wbc::SimulationOptions options;
-  options.feed_forward = false;  // as RobotNode
+  options.delayed = &delayed;
+  options.tick.anticipate_balance = anticipate_balance;
   const wbc::SimulationReport report = wbc::simulate(ref, plant, controller, options);
   const core::Trajectory& actual = report.actual;
   if (actual.n_samples() != reference.rows())
     throw std::logic_error("robot_in_the_loop: the simulated robot's samples do not match the replay's ticks");
-  Eigen::MatrixXd out(reference.rows(), reference.cols());
-  for (std::size_t c = 0; c < log.signals.size(); ++c)
-    out.col(static_cast<Eigen::Index>(c)) = actual.values.col(actual.index(log.signals[c]));
-  return out;
+  return actual.values.leftCols(reference.cols());  // the reference's own columns come first
 }
 
 }  // namespace
 
 std::function<void(eval::ReplayLog&)> robot_in_the_loop(bool anticipate_balance) {
   return [anticipate_balance](eval::ReplayLog& log) {
-    Eigen::MatrixXd compensated = log.compensated;
-    if (!anticipate_balance)
-      for (std::size_t c = 0; c < log.signals.size(); ++c)
-        if (balance_signal(log.signals[c]))
-          compensated.col(static_cast<Eigen::Index>(c)) = log.delayed.col(static_cast<Eigen::Index>(c));
-    const Eigen::MatrixXd delayed = played(log, log.delayed);
-    log.compensated = played(log, compensated);
+    const Eigen::MatrixXd delayed = played(log, log.delayed, anticipate_balance);
+    log.compensated = played(log, log.compensated, anticipate_balance);
     log.delayed = delayed;
   };
 }

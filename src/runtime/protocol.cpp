@@ -55,18 +55,6 @@ net::PacketStatus decode_keyframe_request(std::span<const std::uint8_t> datagram
   return net::PacketStatus::kOk;
 }
 
-const char* to_string(SafetyState state) {
-  switch (state) {
-    case SafetyState::kWaiting: return "waiting";
-    case SafetyState::kEngaging: return "engaging";
-    case SafetyState::kTracking: return "tracking";
-    case SafetyState::kHolding: return "holding";
-    case SafetyState::kReturning: return "returning";
-    case SafetyState::kSafe: return "safe";
-  }
-  return "unknown";
-}
-
 const char* meta_name(int meta) {
   switch (meta) {
     case kMetaMode: return "mode";

@@ -5,6 +5,7 @@
 #include <sched.h>
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <condition_variable>
 #include <cstdio>
@@ -19,6 +20,7 @@
 #include "prescient/core/error.hpp"
 #include "prescient/core/monotonic.hpp"
 #include "prescient/core/numeric.hpp"
+#include "prescient/core/spsc_queue.hpp"
 #include "prescient/net/clock_sync.hpp"
 #include "prescient/net/command_packet.hpp"
 #include "prescient/net/hmac.hpp"
@@ -27,7 +29,7 @@
 #include "prescient/video/frame.hpp"
 #include "prescient/wbc/controller.hpp"
 #include "prescient/wbc/signal_probe.hpp"
-#include "prescient/wbc/simulate.hpp"
+#include "prescient/wbc/tick.hpp"
 
 namespace prescient::runtime {
 
@@ -41,68 +43,18 @@ void sleep_until_ns(std::int64_t t_ns) {
   }
 }
 
-// the per-signal bounds the safety supervisor clamps into: the robot's reach, its squat range, the support
-// polygon for the CoM ground projection, the joint limits
-void signal_bounds(const std::vector<std::string>& names, const sim::Plant& plant, const wbc::SupportPolygon& support,
-                   double support_margin_m, double waist_home_m, Eigen::VectorXd& lower, Eigen::VectorXd& upper) {
-  const auto n = static_cast<Eigen::Index>(names.size());
-  lower.resize(n);
-  upper.resize(n);
-  const sim::JointVector q_lo = plant.joint_lower_limits_rad(), q_hi = plant.joint_upper_limits_rad();
-  for (Eigen::Index c = 0; c < n; ++c) {
-    const wbc::ColumnSignal s = wbc::column_signal(names[static_cast<std::size_t>(c)]);
-    double lo = -1.0, hi = 1.0;
-    switch (s.signal) {
-      case wbc::Signal::kComX:
-        lo = support.min_xy_m.x() + support_margin_m;
-        hi = support.max_xy_m.x() - support_margin_m;
-        break;
-      case wbc::Signal::kComY:
-        lo = support.min_xy_m.y() + support_margin_m;
-        hi = support.max_xy_m.y() - support_margin_m;
-        break;
-      case wbc::Signal::kComZ: lo = 0.2; hi = 1.0; break;
-      case wbc::Signal::kWaistZ: lo = 0.35; hi = waist_home_m + 0.05; break;  // 0.35 m: the no-fall line of sim
-      case wbc::Signal::kRightHand:
-      case wbc::Signal::kLeftHand: {
-        // a box around the robot (x forward, y left, z up, world frame of the home pose; the robot is 1.04 m tall)
-        static constexpr double kLo[3] = {-0.3, -0.7, 0.0}, kHi[3] = {0.7, 0.7, 1.3};
-        lo = kLo[s.index];
-        hi = kHi[s.index];
-        break;
-      }
-      case wbc::Signal::kJoint: lo = q_lo(s.index); hi = q_hi(s.index); break;
-      case wbc::Signal::kUnknown: break;
-    }
-    lower(c) = lo;
-    upper(c) = hi;
-  }
-}
-
-// the fastest each signal's reference may change (the SafetySupervisor's slew limit): the controller's own caps
-// (hands 0.8 m/s, CoM ground projection 0.06 m/s, waist 0.3 m/s: wbc::ControllerConfig) applied to the reference
-// itself, so that every task moves together, and 1.5 rad/s for the posture joints. Measured on two falls of the
-// live robot under compensated references (tests/data/ref_fall.csv and the demo's box_pick_low squat): with the
-// controller's caps alone it fell; with the references slew-limited it stands.
-Eigen::VectorXd signal_rates(const std::vector<std::string>& names, const wbc::ControllerConfig& controller) {
-  Eigen::VectorXd rate(static_cast<Eigen::Index>(names.size()));
-  for (std::size_t c = 0; c < names.size(); ++c) {
-    const wbc::ColumnSignal s = wbc::column_signal(names[c]);
-    double r = 1.5;
-    switch (s.signal) {
-      case wbc::Signal::kComX:
-      case wbc::Signal::kComY: r = controller.max_com_speed_m_s; break;
-      case wbc::Signal::kComZ:
-      case wbc::Signal::kWaistZ: r = controller.max_waist_speed_m_s; break;
-      case wbc::Signal::kRightHand:
-      case wbc::Signal::kLeftHand: r = controller.max_hand_speed_m_s; break;
-      case wbc::Signal::kJoint:
-      case wbc::Signal::kUnknown: r = 1.5; break;
-    }
-    rate(static_cast<Eigen::Index>(c)) = r;
-  }
-  return rate;
-}
+// one control tick's record, for the log thread (fixed size: it crosses a preallocated queue). Everything the tick
+// read is there at full precision, so that a log replayed through wbc::tick gives the same joint commands.
+struct TickRecord {
+  double now_s = 0.0, t_s = 0.0, since_last_s = 0.0, late_s = 0.0, work_s = 0.0;
+  double alpha = 1.0, tau_f_s = 0.0, tau_b_s = 0.0;
+  int task = -1, n = 0;
+  compensate::Mode mode = compensate::Mode::kDelayed;
+  SafetyState safety = SafetyState::kWaiting;
+  bool alive = false, compensated = false;
+  std::array<double, compensate::kMaxSignals> desired{}, delayed{}, reference{}, actual{};
+  sim::JointVector q_command = sim::JointVector::Zero();
+};
 
 // what the predictor publishes for the control thread
 struct Published {
@@ -117,22 +69,6 @@ struct Published {
 };
 
 }  // namespace
-
-bool balance_signal(const std::string& name) {
-  const wbc::ColumnSignal s = wbc::column_signal(name);
-  switch (s.signal) {
-    case wbc::Signal::kComX:
-    case wbc::Signal::kComY:
-    case wbc::Signal::kComZ:
-    case wbc::Signal::kWaistZ: return true;
-    case wbc::Signal::kJoint: {
-      const std::string_view j = sim::kJointNames[static_cast<std::size_t>(s.index)];
-      return j.find("_hip_") != std::string_view::npos || j.ends_with("_knee") ||
-             j.find("_ankle_") != std::string_view::npos;
-    }
-    default: return false;
-  }
-}
 
 nlohmann::json RobotReport::to_json() const {
   nlohmann::json j;
@@ -186,6 +122,7 @@ nlohmann::json RobotReport::to_json() const {
   j["controller_failures"] = controller_failures;
   j["plant_unstable_steps"] = plant_unstable;
   j["non_finite_commands"] = non_finite_commands;
+  j["log_records_dropped"] = log_records_dropped;
   j["elapsed_s"] = elapsed_s;
   return j;
 }
@@ -228,7 +165,24 @@ struct RobotNode::Impl {
   std::int64_t snapshot_stamp_ns = 0;
 
   RobotReport report;
-  std::mutex report_mutex;  // the counters the net / render threads add to
+  std::mutex report_mutex;  // the figures the predictor, render and control threads add to (each holds it briefly)
+  // the net thread's counters: atomics, so that it holds no lock while it decodes (the HMAC of every datagram)
+  struct NetCounters {
+    std::atomic<std::uint64_t> datagrams{0}, commands_accepted{0}, wrong_signal_count{0}, keyframe_requests{0},
+        unknown_datagrams{0}, link_reports{0}, sync_answered{0}, sync_samples{0};
+    std::array<std::atomic<std::uint64_t>, net::kPacketStatusCount> command_rejected{};
+    void copy_to(RobotReport& r) const {
+      r.datagrams = datagrams.load();
+      r.commands_accepted = commands_accepted.load();
+      r.wrong_signal_count = wrong_signal_count.load();
+      r.keyframe_requests = keyframe_requests.load();
+      r.unknown_datagrams = unknown_datagrams.load();
+      r.link_reports = link_reports.load();
+      r.sync_answered = sync_answered.load();
+      r.sync_samples = sync_samples.load();
+      for (std::size_t k = 0; k < command_rejected.size(); ++k) r.command_rejected[k] = command_rejected[k].load();
+    }
+  } net_counters;
 
   Impl(const promp::TaskLibrary& library, RobotNodeConfig c)
       : compensator(library, c.compensator),
@@ -269,9 +223,23 @@ struct RobotNode::Impl {
     }
   }
 
+  // the control thread's tick records -> the log thread (the tick does no file I/O)
+  core::SpscQueue<TickRecord> log_queue{1024};  // 10 s of ticks
+
   void net_loop(const std::atomic<bool>& stop);
   void predictor_loop(const std::atomic<bool>& stop, std::int64_t t0_ns, double dt);
   void render_loop(const std::atomic<bool>& stop);
+  void log_loop(const std::atomic<bool>& stop, std::ostream& out);
+  void control_loop(const std::atomic<bool>& stop_requested, const std::function<void(const RobotReport&)>& progress,
+                    const wbc::RobotModel& model, wbc::RobotData& data, wbc::TickOutput& out, std::int64_t t0_ns,
+                    std::int64_t dt_ns);
+  void fill_state(std::uint64_t tick, std::int64_t physics_ns, const Published& pub, const wbc::TickOutput& out,
+                  std::int64_t controller_ns, double late_s, double last_frame_id, net::RobotState& state) const;
+  double offer_snapshot(double& next_frame_sim_s, std::uint64_t& frame_id, std::int64_t stamp_ns,
+                        double last_frame_id);
+  void account(const wbc::RobotData& data, const Published& pub, SafetyState safety, double now_s, double late_s,
+               double work_s, bool missed, double dt);
+  RobotReport progress_snapshot();
 };
 
 void RobotNode::Impl::net_loop(const std::atomic<bool>& stop) {
@@ -297,17 +265,16 @@ void RobotNode::Impl::net_loop(const std::atomic<bool>& stop) {
     if (!r.ok()) continue;
     const std::int64_t arrival = clock.now_ns();
     const std::span<const std::uint8_t> d(buf.data(), r.size_bytes);
-    std::lock_guard report_lock(report_mutex);
-    ++report.datagrams;
+    ++net_counters.datagrams;
     switch (classify(d)) {
       case DatagramKind::kCommand: {
         const net::PacketStatus st = net::decode_command(d, key_ptr(), &window, command);
         if (st != net::PacketStatus::kOk) {
-          ++report.command_rejected[static_cast<std::size_t>(st)];
+          ++net_counters.command_rejected[static_cast<std::size_t>(st)];
           break;
         }
         if (command.count != n) {
-          ++report.wrong_signal_count;
+          ++net_counters.wrong_signal_count;
           break;
         }
         net::ClockMapping m;
@@ -325,7 +292,7 @@ void RobotNode::Impl::net_loop(const std::atomic<bool>& stop) {
           std::lock_guard lock(mailbox_mutex);
           if (mailbox.size() < mailbox.capacity()) mailbox.push_back(p);
         }
-        ++report.commands_accepted;
+        ++net_counters.commands_accepted;
         last_arrival_ns.store(arrival);
         if (command.sequence >= newest_sequence.load()) {
           newest_sequence.store(command.sequence);
@@ -337,16 +304,16 @@ void RobotNode::Impl::net_loop(const std::atomic<bool>& stop) {
       case DatagramKind::kKeyframeRequest: {
         std::uint64_t seq = 0;
         if (decode_keyframe_request(d, key_ptr(), &keyframe_window, seq) == net::PacketStatus::kOk) {
-          ++report.keyframe_requests;
+          ++net_counters.keyframe_requests;
           keyframe_wanted.store(true);
         } else {
-          ++report.unknown_datagrams;
+          ++net_counters.unknown_datagrams;
         }
         break;
       }
       case DatagramKind::kLinkReport:
         if (net::decode_link_report(d, key_ptr(), &report_window, link_report) == net::PacketStatus::kOk) {
-          ++report.link_reports;
+          ++net_counters.link_reports;
           reported_tau_b.store(link_report.tau_b_s());
         }
         break;
@@ -354,20 +321,20 @@ void RobotNode::Impl::net_loop(const std::atomic<bool>& stop) {
         const std::size_t len = net::answer_sync_request(d, arrival, clock, key_ptr(), out);
         if (len > 0) {
           send(std::span(out.data(), len));
-          ++report.sync_answered;
+          ++net_counters.sync_answered;
         }
         break;
       }
       case DatagramKind::kSyncResponse: {
         std::lock_guard lock(sync_mutex);
         if (sync_client.on_response(d, arrival) == net::PacketStatus::kOk) {
-          ++report.sync_samples;
+          ++net_counters.sync_samples;
           mapping = sync_client.mapping();
         }
         break;
       }
       default:
-        ++report.unknown_datagrams;
+        ++net_counters.unknown_datagrams;
         break;
     }
   }
@@ -538,45 +505,172 @@ RobotNode::~RobotNode() = default;
 
 net::Endpoint RobotNode::local_endpoint() const { return impl_->socket.local_endpoint(); }
 
+namespace {
+
+void write_log_header(std::ostream& log, const std::vector<std::string>& names) {
+  log << "now_s,t_s,safety,mode,task,alpha,tau_f_s,tau_b_s,compensated,alive,since_last_s,late_s,work_s";
+  for (const char* prefix : {"desired_", "delayed_", "ref_", "act_"})
+    for (const std::string& name : names) log << ',' << prefix << name;
+  for (const std::string_view joint : sim::kJointNames) log << ",q_cmd_" << joint;
+  log << '\n';
+}
+
+// one line, every double in its shortest round-trip form
+void write_log_line(std::ostream& log, const TickRecord& r) {
+  char buf[32];
+  const auto num = [&](double v) {
+    const auto res = std::to_chars(buf, buf + sizeof buf, v);
+    log << ',' << std::string_view(buf, static_cast<std::size_t>(res.ptr - buf));
+  };
+  const auto first = std::to_chars(buf, buf + sizeof buf, r.now_s);
+  log << std::string_view(buf, static_cast<std::size_t>(first.ptr - buf));
+  num(r.t_s);
+  log << ',' << to_string(r.safety) << ',' << compensate::mode_name(r.mode) << ',' << r.task;
+  num(r.alpha);
+  num(r.tau_f_s);
+  num(r.tau_b_s);
+  log << ',' << (r.compensated ? 1 : 0) << ',' << (r.alive ? 1 : 0);
+  num(r.since_last_s);
+  num(r.late_s);
+  num(r.work_s);
+  for (const auto* values : {&r.desired, &r.delayed, &r.reference, &r.actual})
+    for (int c = 0; c < r.n; ++c) num((*values)[static_cast<std::size_t>(c)]);
+  for (int j = 0; j < sim::kJointCount; ++j) num(r.q_command(j));
+  log << '\n';
+}
+
+// the reference the control tick wants now: the predictor's, or its future buffer's sample when the predictor is
+// late (S26); the delayed command when the robot runs without compensation
+void choose_desired(const Published& pub, double now_s, double dt, bool compensate, Eigen::VectorXd& desired,
+                    std::uint64_t& future_samples_used) {
+  if (!compensate) {
+    desired = pub.delayed;
+    return;
+  }
+  const long k = pub.valid ? std::lround((now_s - pub.for_time_s) / dt) : 0;
+  if (k <= 0) {
+    desired = pub.reference;
+  } else {
+    desired = pub.future.row(std::min<long>(k - 1, pub.future.rows() - 1)).transpose();
+    ++future_samples_used;
+  }
+}
+
+}  // namespace
+
+void RobotNode::Impl::log_loop(const std::atomic<bool>& stop, std::ostream& out) {
+  TickRecord r;
+  while (true) {
+    const bool stopping = stop.load();  // read before draining: nothing pushed before the stop is left behind
+    while (log_queue.pop(r)) write_log_line(out, r);
+    if (stopping) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  out.flush();
+}
+
+void RobotNode::Impl::fill_state(std::uint64_t tick, std::int64_t physics_ns, const Published& pub,
+                                 const wbc::TickOutput& out, std::int64_t controller_ns, double late_s,
+                                 double last_frame_id, net::RobotState& state) const {
+  const StateLayout layout{n};
+  state.sequence = tick;
+  state.robot_stamp_ns = physics_ns;
+  state.command_sequence = newest_sequence.load();
+  state.command_stamp_ns = newest_stamp_ns.load();
+  state.command_receive_ns = newest_receive_ns.load();
+  double* v = state.state.data();
+  for (int c = 0; c < n; ++c) {
+    v[layout.actual() + c] = out.actual(c);
+    v[layout.reference() + c] = out.reference(c);
+    v[layout.delayed() + c] = pub.delayed(c);
+  }
+  double* meta = v + layout.meta();
+  const double stamp_s = static_cast<double>(physics_ns) * 1e-9;
+  meta[kMetaMode] = static_cast<double>(pub.mode);
+  meta[kMetaTask] = pub.task;
+  meta[kMetaAlpha] = pub.alpha;
+  meta[kMetaTauF] = pub.tau_f_s;
+  meta[kMetaTauB] = pub.tau_b_s;
+  meta[kMetaSafety] = static_cast<double>(out.safety);
+  meta[kMetaCompensated] = config.compensate ? 1.0 : 0.0;
+  meta[kMetaFrameId] = last_frame_id;
+  meta[kMetaCompensatorStart] = pub.valid ? pub.start_s - stamp_s : 0.0;
+  meta[kMetaCompensatorEnd] = pub.valid ? pub.end_s - stamp_s : 0.0;
+  meta[kMetaControllerEnd] = static_cast<double>(controller_ns - physics_ns) * 1e-9;
+  meta[kMetaPhysicsEnd] = 0.0;
+  meta[kMetaTickLate] = late_s;
+  meta[kMetaDeadlineMisses] = static_cast<double>(report.deadline_misses);
+  meta[kMetaTicks] = static_cast<double>(tick);
+}
+
+// a camera snapshot for the render thread, at frame_rate_hz of simulated time (never waits for the renderer: a
+// busy one skips this frame); returns the new frame's id or the last one
+double RobotNode::Impl::offer_snapshot(double& next_frame_sim_s, std::uint64_t& frame_id, std::int64_t stamp_ns,
+                                       double last_frame_id) {
+  const double frame_period = config.frame_rate_hz > 0.0 ? 1.0 / config.frame_rate_hz : 0.0;
+  if (!config.render || frame_period <= 0.0 || plant.time_s() + 1e-9 < next_frame_sim_s) return last_frame_id;
+  next_frame_sim_s += frame_period;
+  std::unique_lock lock(render_mutex, std::try_to_lock);
+  if (!lock.owns_lock()) return last_frame_id;
+  mj_copyData(snapshot, &plant.model(), &plant.data());
+  snapshot_id = ++frame_id;
+  snapshot_stamp_ns = stamp_ns;
+  snapshot_ready = true;
+  lock.unlock();
+  render_cv.notify_one();
+  return static_cast<double>(frame_id);
+}
+
+// the tick's figures into the report (brief lock: the other threads add theirs)
+void RobotNode::Impl::account(const wbc::RobotData& data, const Published& pub, SafetyState safety, double now_s,
+                              double late_s, double work_s, bool missed, double dt) {
+  std::lock_guard lock(report_mutex);
+  ++report.ticks;
+  if (missed) ++report.deadline_misses;
+  report.tick_late_s.add(late_s);
+  report.tick_work_s.add(work_s);
+  if (pub.valid) report.predictor_age_s.add(now_s - pub.end_s);
+  report.safety_time_s[static_cast<std::size_t>(safety)] += dt;
+  report.tau_b_s = pub.tau_b_s;
+  report.safety = data.safety_counters();
+  report.non_finite_commands = report.safety.non_finite;
+  report.falls = data.falls;
+  report.fell = data.falls > 0;
+  report.min_com_margin_m = data.min_com_margin_m;
+  report.min_pelvis_z_m = data.min_pelvis_z_m;
+  report.max_foot_slide_m = data.max_foot_slide_m;
+  report.controller_failures = data.controller_failures;
+  report.plant_unstable = data.plant_unstable_steps;
+}
+
 RobotReport RobotNode::run(const std::atomic<bool>& stop_requested, const std::function<void(const RobotReport&)>& progress) {
   Impl& s = *impl_;
   const RobotNodeConfig& cfg = s.config;
-  const int n = s.n;
-  const StateLayout layout{n};
-
-  // the plant, the controller and the safety supervisor, at home
-  sim::Plant& plant = s.plant;
-  plant.reset_home();
-  wbc::WholeBodyController controller(plant.model());
-  controller.reset(plant.data());
-  const double dt = controller.config().period_s;
-  const int steps_per_tick = std::max(1, static_cast<int>(std::lround(dt / plant.timestep_s())));
-  const wbc::UpperBodyGravityCompensation gravity(plant.model());
-  const wbc::SignalProbe probe(plant, s.names);
-  core::Trajectory columns_of;
-  columns_of.source = "the task library's signals";
-  columns_of.names = s.names;
-  const wbc::ReferenceColumns columns = wbc::reference_columns(columns_of);
-  const sim::JointVector home = plant.home_joint_positions_rad();
-  std::vector<bool> balance(static_cast<std::size_t>(n));
-  for (int c = 0; c < n; ++c) balance[static_cast<std::size_t>(c)] = balance_signal(s.names[static_cast<std::size_t>(c)]);
-
-  SafetyConfig safety_config;
-  safety_config.engage_s = cfg.engage_s;
-  safety_config.hold_after_s = cfg.hold_after_s;
-  safety_config.return_after_s = cfg.return_after_s;
-  safety_config.return_s = cfg.return_s;
-  safety_config.safe.resize(n);
-  probe.measure(plant, safety_config.safe);
-  signal_bounds(s.names, plant, controller.support_polygon(), controller.config().support_margin_m,
-                plant.root_pose_world().position_world_m.z(), safety_config.lower, safety_config.upper);
-  safety_config.safe = safety_config.safe.cwiseMax(safety_config.lower).cwiseMin(safety_config.upper);
-  safety_config.max_rate = signal_rates(s.names, controller.config());
-  std::optional<SafetySupervisor> safety_holder(std::in_place, safety_config);
-  SafetyCounters carried;  // the counters of the supervisors a fall replaced
-
-  std::atomic<bool> stop{false};
+  // the robot: its model (the library's layout with the robot's limits) and one run's state, at home
+  wbc::WholeBodyController controller(s.plant.model(), cfg.controller);
+  wbc::TickConfig tick_config;
+  tick_config.anticipate_balance = cfg.anticipate_balance;
+  tick_config.engage_s = cfg.engage_s;
+  tick_config.hold_after_s = cfg.hold_after_s;
+  tick_config.return_after_s = cfg.return_after_s;
+  tick_config.return_s = cfg.return_s;
+  s.plant.reset_home();
+  controller.reset(s.plant.data());
+  const wbc::RobotModel model(s.plant, controller, s.compensator.layout(), tick_config);
+  wbc::RobotData data(model, s.plant, controller);
+  wbc::TickOutput out = wbc::make_tick_output(model);
+  const double dt = model.period_s();
   const auto dt_ns = static_cast<std::int64_t>(dt * 1e9);
+
+  std::atomic<bool> stop{false}, stop_log{false};
+  std::ofstream log;
+  std::thread log_thread;
+  if (!cfg.log_path.empty()) {
+    log.open(cfg.log_path);
+    if (!log) throw core::InputError(cfg.log_path, "cannot write the robot log");
+    write_log_header(log, s.names);
+    log_thread = std::thread([&] { s.log_loop(stop_log, log); });
+  }
   // the renderer's GL context is made first (about 0.1 s on llvmpipe): the schedule starts once it is there
   std::thread render_thread;
   if (cfg.render) {
@@ -586,227 +680,23 @@ RobotReport RobotNode::run(const std::atomic<bool>& stop_requested, const std::f
   const std::int64_t t0_ns = s.clock.now_ns() + 20'000'000;
   std::thread net_thread([&] { s.net_loop(stop); });
   std::thread predictor_thread([&] { s.predictor_loop(stop, t0_ns, dt); });
-
   if (cfg.realtime_priority) {
     sched_param param{};
     param.sched_priority = 10;
     pthread_setschedparam(pthread_self(), SCHED_FIFO, &param);  // refused without CAP_SYS_NICE: fine
   }
+  s.control_loop(stop_requested, progress, model, data, out, t0_ns, dt_ns);
 
-  std::ofstream log;
-  if (!cfg.log_path.empty()) {
-    log.open(cfg.log_path);
-    if (!log) throw core::InputError(cfg.log_path, "cannot write the robot log");
-    log << "t_s,safety,mode,task,alpha,tau_f_s,tau_b_s,compensated,late_s,work_s";
-    for (const std::string& name : s.names) log << ",ref_" << name;
-    for (const std::string& name : s.names) log << ",act_" << name;
-    log << '\n';
-  }
-
-  Published pub;
-  pub.reference.setZero(n);
-  pub.delayed.setZero(n);
-  pub.future.setZero(s.compensator.config().future_samples, n);
-  Eigen::VectorXd desired(n), safe_out(n), actual(n);
-  const Eigen::RowVectorXd zero_rates = Eigen::RowVectorXd::Zero(n);
-  wbc::ControlReference target = controller.hold_reference();
-  net::RobotState state;
-  state.count = layout.count();
-  std::vector<std::uint8_t> packet(net::kMaxStateBytes);
-  std::array<Eigen::Vector3d, 2> foot_start{plant.foot_pose_world(sim::Side::kLeft).position_world_m,
-                                                  plant.foot_pose_world(sim::Side::kRight).position_world_m};
-  RobotReport& report = s.report;
-  report.min_com_margin_m = controller.support_polygon().margin_m(plant.com_world_m().head<2>());
-  report.min_pelvis_z_m = plant.root_pose_world().position_world_m.z();
-  const double frame_period = cfg.frame_rate_hz > 0.0 ? 1.0 / cfg.frame_rate_hz : 0.0;
-  double next_frame_sim_s = 0.0;
-  std::uint64_t frame_id = 0;
-  double last_frame_id = -1.0;
-  double next_progress = 1.0;
-  const auto duration_ticks = static_cast<std::uint64_t>(std::llround(cfg.duration_s / dt));
-
-  for (std::uint64_t tick = 1;; ++tick) {
-    if (stop_requested.load() || (duration_ticks > 0 && tick > duration_ticks)) break;
-    const std::int64_t scheduled = t0_ns + static_cast<std::int64_t>(tick) * dt_ns;
-    sleep_until_ns(scheduled);
-    const std::int64_t start_ns = s.clock.now_ns();
-    const double now_s = static_cast<double>(scheduled) * 1e-9;
-    {
-      std::lock_guard lock(s.published_mutex);
-      pub = s.front;  // same sizes: copies, no allocation
-    }
-    // the reference for this tick: the predictor's, or its future buffer's sample when it is late (S26)
-    const long k = pub.valid ? std::lround((now_s - pub.for_time_s) / dt) : 0;
-    if (cfg.compensate) {
-      if (k <= 0) {
-        desired = pub.reference;
-      } else {
-        desired = pub.future.row(std::min<long>(k - 1, pub.future.rows() - 1)).transpose();
-        ++report.future_samples_used;
-      }
-      if (!cfg.anticipate_balance)
-        for (int c = 0; c < n; ++c)
-          if (balance[static_cast<std::size_t>(c)]) desired(c) = pub.delayed(c);
-    } else {
-      desired = pub.delayed;
-    }
-    const std::int64_t last_arrival = s.last_arrival_ns.load();
-    const double since_last = last_arrival > 0 ? static_cast<double>(start_ns - last_arrival) * 1e-9 : 1e9;
-    const bool alive = pub.valid && since_last < cfg.hold_after_s;
-    SafetySupervisor& safety = *safety_holder;
-    const SafetyState safety_state = safety.step(now_s, alive, since_last, desired, safe_out);
-    // no rate is fed forward: the stream is a staircase (under 100 ms of jitter the newest command advances by
-    // several samples at once, and 90 % of the delayed reference's ticks do not change), and its one-tick
-    // differences drove the hands at several times their speed for a tick, then at none: the feet slid 14 cm over
-    // the full demo's delayed session and the robot fell. Without it (wbc::SimulationOptions::feed_forward = false)
-    // the same 220 s of references stand with 2 mm of slide; the feedback alone costs 0.03 cm of hand RMS on the
-    // shipped motions (`prescient sim --all`)
-    wbc::reference_from_row(columns, Eigen::Map<const Eigen::RowVectorXd>(safe_out.data(), n), zero_rates, home, target);
-    const wbc::ControlStatus status = controller.step(target);
-    if (status != wbc::ControlStatus::kOk) ++report.controller_failures;
-    plant.set_joint_targets_rad(controller.joint_command_rad());
-    const std::int64_t controller_ns = s.clock.now_ns();
-    for (int step = 0; step < steps_per_tick; ++step) {
-      gravity.apply(plant.data());
-      if (plant.step(1) != sim::PlantStatus::kOk) ++report.plant_unstable;
-    }
-    const std::int64_t physics_ns = s.clock.now_ns();
-    probe.measure(plant, actual);
-
-    // health
-    const double margin = controller.support_polygon().margin_m(plant.com_world_m().head<2>());
-    const double pelvis = plant.root_pose_world().position_world_m.z();
-    report.min_com_margin_m = std::min(report.min_com_margin_m, margin);
-    report.min_pelvis_z_m = std::min(report.min_pelvis_z_m, pelvis);
-    if (pelvis < 0.35 || margin < -0.02) {
-      // a fall: counted, reported, and the simulated robot stood up again at home (as a gantry would catch the
-      // real one), so that the session goes on; the safety supervisor starts over (waiting, then a ramp)
-      report.fell = true;
-      ++report.falls;
-      report.fall_times_s.push_back(now_s - static_cast<double>(t0_ns) * 1e-9);
-      std::fprintf(stderr, "robot: FELL at %.2f s (pelvis %.3f m, CoM margin %.3f m): reset to the home posture\n",
-                   report.fall_times_s.back(), pelvis, margin);
-      plant.reset_home();
-      controller.reset(plant.data());
-      const SafetyCounters& old = safety_holder->counters();
-      carried.non_finite += old.non_finite;
-      carried.clamped += old.clamped;
-      carried.engagements += old.engagements;
-      carried.holds += old.holds;
-      carried.returns += old.returns;
-      carried.rate_limited += old.rate_limited;
-      safety_holder.emplace(safety_config);
-      foot_start = {plant.foot_pose_world(sim::Side::kLeft).position_world_m,
-                    plant.foot_pose_world(sim::Side::kRight).position_world_m};
-      next_frame_sim_s = 0.0;
-    }
-    for (int f = 0; f < 2; ++f) {
-      const Eigen::Vector3d d =
-          plant.foot_pose_world(f == 0 ? sim::Side::kLeft : sim::Side::kRight).position_world_m - foot_start[f];
-      report.max_foot_slide_m = std::max(report.max_foot_slide_m, d.head<2>().norm());
-    }
-
-    // a camera snapshot for the render thread (never waits for it: a busy renderer skips this frame)
-    if (cfg.render && frame_period > 0.0 && plant.time_s() + 1e-9 >= next_frame_sim_s) {
-      next_frame_sim_s += frame_period;
-      std::unique_lock lock(s.render_mutex, std::try_to_lock);
-      if (lock.owns_lock()) {
-        mj_copyData(s.snapshot, &plant.model(), &plant.data());
-        s.snapshot_id = ++frame_id;
-        s.snapshot_stamp_ns = physics_ns;
-        s.snapshot_ready = true;
-        last_frame_id = static_cast<double>(frame_id);
-        lock.unlock();
-        s.render_cv.notify_one();
-      }
-    }
-
-    // the state packet
-    state.sequence = tick;
-    state.robot_stamp_ns = physics_ns;
-    state.command_sequence = s.newest_sequence.load();
-    state.command_stamp_ns = s.newest_stamp_ns.load();
-    state.command_receive_ns = s.newest_receive_ns.load();
-    double* v = state.state.data();
-    for (int c = 0; c < n; ++c) {
-      v[layout.actual() + c] = actual(c);
-      v[layout.reference() + c] = safe_out(c);
-      v[layout.delayed() + c] = pub.delayed(c);
-    }
-    double* meta = v + layout.meta();
-    const double stamp_s = static_cast<double>(physics_ns) * 1e-9;
-    meta[kMetaMode] = static_cast<double>(pub.mode);
-    meta[kMetaTask] = pub.task;
-    meta[kMetaAlpha] = pub.alpha;
-    meta[kMetaTauF] = pub.tau_f_s;
-    meta[kMetaTauB] = pub.tau_b_s;
-    meta[kMetaSafety] = static_cast<double>(safety_state);
-    meta[kMetaCompensated] = cfg.compensate ? 1.0 : 0.0;
-    meta[kMetaFrameId] = last_frame_id;
-    meta[kMetaCompensatorStart] = pub.valid ? pub.start_s - stamp_s : 0.0;
-    meta[kMetaCompensatorEnd] = pub.valid ? pub.end_s - stamp_s : 0.0;
-    meta[kMetaControllerEnd] = static_cast<double>(controller_ns - physics_ns) * 1e-9;
-    meta[kMetaPhysicsEnd] = 0.0;
-    meta[kMetaTickLate] = static_cast<double>(start_ns - scheduled) * 1e-9;
-    meta[kMetaDeadlineMisses] = static_cast<double>(report.deadline_misses);
-    meta[kMetaTicks] = static_cast<double>(tick);
-    const std::size_t len = net::encode_state(state, s.state_key ? &*s.state_key : nullptr, packet);
-    if (len > 0) {
-      s.send(std::span(packet.data(), len));
-      ++report.states_sent;
-    }
-
-    // the deadline: this tick's work must end before the next tick is due
-    const std::int64_t end_ns = s.clock.now_ns();
-    const double late = static_cast<double>(start_ns - scheduled) * 1e-9;
-    const double work = static_cast<double>(end_ns - start_ns) * 1e-9;
-    {
-      std::lock_guard lock(s.report_mutex);
-      ++report.ticks;
-      if (end_ns > scheduled + dt_ns) ++report.deadline_misses;
-      report.tick_late_s.add(late);
-      report.tick_work_s.add(work);
-      if (pub.valid) report.predictor_age_s.add(now_s - pub.end_s);
-      report.safety_time_s[static_cast<std::size_t>(safety_state)] += dt;
-      report.tau_b_s = pub.tau_b_s;
-      const SafetyCounters& now_counters = safety_holder->counters();
-      report.safety = carried;
-      report.safety.non_finite += now_counters.non_finite;
-      report.safety.clamped += now_counters.clamped;
-      report.safety.engagements += now_counters.engagements;
-      report.safety.holds += now_counters.holds;
-      report.safety.returns += now_counters.returns;
-      report.safety.rate_limited += now_counters.rate_limited;
-      report.non_finite_commands = report.safety.non_finite;
-    }
-    if (log.is_open()) {
-      log << now_s - static_cast<double>(t0_ns) * 1e-9 << ',' << to_string(safety_state) << ','
-          << compensate::mode_name(pub.mode) << ',' << pub.task << ',' << pub.alpha << ',' << pub.tau_f_s << ','
-          << pub.tau_b_s << ',' << (cfg.compensate ? 1 : 0) << ',' << late << ',' << work;
-      for (int c = 0; c < n; ++c) log << ',' << safe_out(c);
-      for (int c = 0; c < n; ++c) log << ',' << actual(c);
-      log << '\n';
-    }
-    if (progress && now_s - static_cast<double>(t0_ns) * 1e-9 >= next_progress) {
-      next_progress += 1.0;
-      RobotReport snapshot_report;
-      {
-        std::lock_guard lock(s.report_mutex);
-        snapshot_report.ticks = report.ticks;
-        snapshot_report.deadline_misses = report.deadline_misses;
-        snapshot_report.commands_accepted = report.commands_accepted;
-        snapshot_report.frames_rendered = report.frames_rendered;
-        snapshot_report.tau_b_s = report.tau_b_s;
-        snapshot_report.fell = report.fell;
-      }
-      progress(snapshot_report);
-    }
-  }
   stop.store(true);
   s.render_cv.notify_all();
   net_thread.join();
   predictor_thread.join();
   if (render_thread.joinable()) render_thread.join();
+  stop_log.store(true);
+  if (log_thread.joinable()) log_thread.join();
+  RobotReport& report = s.report;
+  s.net_counters.copy_to(report);
+  report.log_records_dropped = s.log_queue.dropped();
   {
     std::lock_guard lock(s.sync_mutex);
     const net::ClockMapping m = s.sync_client.mapping();
@@ -815,6 +705,108 @@ RobotReport RobotNode::run(const std::atomic<bool>& stop_requested, const std::f
   }
   report.elapsed_s = static_cast<double>(s.clock.now_ns() - t0_ns) * 1e-9;
   return report;
+}
+
+// the 100 Hz schedule: each tick takes the predictor's newest output, runs the robot's tick (wbc::tick), offers a
+// camera snapshot, sends the state, accounts its deadline and hands its record to the log thread
+void RobotNode::Impl::control_loop(const std::atomic<bool>& stop_requested,
+                                   const std::function<void(const RobotReport&)>& progress,
+                                   const wbc::RobotModel& model, wbc::RobotData& data, wbc::TickOutput& out,
+                                   std::int64_t t0_ns, std::int64_t dt_ns) {
+  const double dt = model.period_s();
+  Published pub;
+  pub.reference.setZero(n);
+  pub.delayed.setZero(n);
+  pub.future.setZero(compensator.config().future_samples, n);
+  Eigen::VectorXd desired(n);
+  net::RobotState state;
+  state.count = StateLayout{n}.count();
+  std::vector<std::uint8_t> packet(net::kMaxStateBytes);
+  TickRecord record;
+  record.n = n;
+  double next_frame_sim_s = 0.0, last_frame_id = -1.0, next_progress = 1.0;
+  std::uint64_t frame_id = 0;
+  const double t0_s = static_cast<double>(t0_ns) * 1e-9;
+  const auto duration_ticks = static_cast<std::uint64_t>(std::llround(config.duration_s / dt));
+  for (std::uint64_t tick = 1;; ++tick) {
+    if (stop_requested.load() || (duration_ticks > 0 && tick > duration_ticks)) break;
+    const std::int64_t scheduled = t0_ns + static_cast<std::int64_t>(tick) * dt_ns;
+    sleep_until_ns(scheduled);
+    const std::int64_t start_ns = clock.now_ns();
+    const double now_s = static_cast<double>(scheduled) * 1e-9;
+    {
+      std::lock_guard lock(published_mutex);
+      pub = front;  // same sizes: copies, no allocation
+    }
+    choose_desired(pub, now_s, dt, config.compensate, desired, report.future_samples_used);
+    const std::int64_t last_arrival = last_arrival_ns.load();
+    wbc::TickInput in;
+    in.now_s = now_s;
+    in.since_last_command_s = last_arrival > 0 ? static_cast<double>(start_ns - last_arrival) * 1e-9 : 1e9;
+    in.commands_alive = pub.valid && in.since_last_command_s < config.hold_after_s;
+    in.desired = &desired;
+    in.delayed = &pub.delayed;
+    in.clock_ns = core::monotonic_now_ns;  // the stage stamps of the state packet
+    const std::uint64_t falls_before = data.falls;
+    wbc::tick(model, data, in, out);
+    const std::int64_t physics_ns = out.physics_end_ns;
+    if (data.falls != falls_before) {
+      const double t = now_s - t0_s;
+      report.fall_times_s.push_back(t);
+      std::fprintf(stderr, "robot: FELL at %.2f s (pelvis %.3f m, CoM margin %.3f m): reset to the home posture\n", t,
+                   out.pelvis_z_m, out.com_margin_m);
+      next_frame_sim_s = 0.0;
+    }
+    last_frame_id = offer_snapshot(next_frame_sim_s, frame_id, physics_ns, last_frame_id);
+    const double late = static_cast<double>(start_ns - scheduled) * 1e-9;
+    fill_state(tick, physics_ns, pub, out, out.controller_end_ns, late, last_frame_id, state);
+    const std::size_t len = net::encode_state(state, state_key ? &*state_key : nullptr, packet);
+    if (len > 0) {
+      send(std::span(packet.data(), len));
+      ++report.states_sent;
+    }
+    // the deadline: this tick's work must end before the next tick is due
+    const std::int64_t end_ns = clock.now_ns();
+    const double work = static_cast<double>(end_ns - start_ns) * 1e-9;
+    account(data, pub, out.safety, now_s, late, work, end_ns > scheduled + dt_ns, dt);
+    if (config.log_path.size() > 0) {
+      record.now_s = now_s;
+      record.t_s = now_s - t0_s;
+      record.since_last_s = in.since_last_command_s;
+      record.late_s = late;
+      record.work_s = work;
+      record.alpha = pub.alpha;
+      record.tau_f_s = pub.tau_f_s;
+      record.tau_b_s = pub.tau_b_s;
+      record.task = pub.task;
+      record.mode = pub.mode;
+      record.safety = out.safety;
+      record.alive = in.commands_alive;
+      record.compensated = config.compensate;
+      std::copy_n(desired.data(), n, record.desired.begin());
+      std::copy_n(pub.delayed.data(), n, record.delayed.begin());
+      std::copy_n(out.reference.data(), n, record.reference.begin());
+      std::copy_n(out.actual.data(), n, record.actual.begin());
+      record.q_command = data.controller.joint_command_rad();
+      log_queue.push(record);
+    }
+    if (progress && now_s - t0_s >= next_progress) {
+      next_progress += 1.0;
+      progress(progress_snapshot());
+    }
+  }
+}
+
+RobotReport RobotNode::Impl::progress_snapshot() {
+  RobotReport r;
+  std::lock_guard lock(report_mutex);
+  r.ticks = report.ticks;
+  r.deadline_misses = report.deadline_misses;
+  r.commands_accepted = net_counters.commands_accepted.load();
+  r.frames_rendered = report.frames_rendered;
+  r.tau_b_s = report.tau_b_s;
+  r.fell = report.fell;
+  return r;
 }
 
 }  // namespace prescient::runtime

@@ -70,7 +70,7 @@ std::vector<core::BenchRecord> run_controller_benchmarks(bool quick) {
     WholeBodyController controller(plant.model());
     controller.reset(plant.data());
     const core::Trajectory ref = core::resample_uniform(motion, 100.0);
-    const ReferenceColumns columns = reference_columns(ref);
+    const ReferenceColumns columns = reference_columns(core::SignalLayout(ref.names, ref.units, ref.source));
     const sim::JointVector home = plant.home_joint_positions_rad();
     std::vector<ControlReference> targets(static_cast<std::size_t>(ref.n_samples()));
     const Eigen::RowVectorXd zero = Eigen::RowVectorXd::Zero(ref.n_signals());

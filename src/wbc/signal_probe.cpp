@@ -5,26 +5,12 @@
 
 namespace prescient::wbc {
 
-ColumnSignal column_signal(const std::string& name) {
-  if (name == "com_x") return {Signal::kComX, 0};
-  if (name == "com_y") return {Signal::kComY, 0};
-  if (name == "com_z") return {Signal::kComZ, 0};
-  if (name == "waist_z") return {Signal::kWaistZ, 0};
-  for (int axis = 0; axis < 3; ++axis) {
-    const std::string suffix(1, static_cast<char>('x' + axis));
-    if (name == "right_hand_" + suffix) return {Signal::kRightHand, axis};
-    if (name == "left_hand_" + suffix) return {Signal::kLeftHand, axis};
-  }
-  const int joint = sim::joint_index(name);
-  if (joint >= 0) return {Signal::kJoint, joint};
-  return {};
-}
-
-SignalProbe::SignalProbe(const sim::Plant& plant, const std::vector<std::string>& names) {
-  for (const std::string& n : names) {
-    const ColumnSignal s = column_signal(n);
-    if (s.signal == Signal::kUnknown) throw std::invalid_argument("the robot has no signal named '" + n + "'");
-    signals_.push_back(s);
+SignalProbe::SignalProbe(const sim::Plant& plant, const core::SignalLayout& layout) {
+  for (const core::SignalInfo& s : layout.signals()) {
+    Probe p{s.kind, s.kind == core::SignalKind::kPosture ? s.robot_index : s.axis};
+    if (s.kind == core::SignalKind::kPosture && (p.index < 0 || p.index >= sim::kJointCount))
+      throw std::invalid_argument("the robot has no joint for the signal '" + s.name + "'");
+    signals_.push_back(p);
   }
   r_hand_site_ = plant.site_id("r_hand_site");
   l_hand_site_ = plant.site_id("l_hand_site");
@@ -38,17 +24,14 @@ void SignalProbe::measure(const sim::Plant& plant, Eigen::Ref<Eigen::VectorXd> v
   const sim::JointVector q = plant.joint_positions_rad();
   const double waist = plant.root_pose_world().position_world_m.z();
   for (int c = 0; c < size(); ++c) {
-    const ColumnSignal& s = signals_[static_cast<std::size_t>(c)];
+    const Probe& s = signals_[static_cast<std::size_t>(c)];
     double v = 0.0;
-    switch (s.signal) {
-      case Signal::kComX: v = com.x(); break;
-      case Signal::kComY: v = com.y(); break;
-      case Signal::kComZ: v = com.z(); break;
-      case Signal::kWaistZ: v = waist; break;
-      case Signal::kRightHand: v = r_hand(s.index); break;
-      case Signal::kLeftHand: v = l_hand(s.index); break;
-      case Signal::kJoint: v = q(s.index); break;
-      case Signal::kUnknown: break;
+    switch (s.kind) {
+      case core::SignalKind::kCom: v = com(s.index); break;
+      case core::SignalKind::kWaistHeight: v = waist; break;
+      case core::SignalKind::kRightHand: v = r_hand(s.index); break;
+      case core::SignalKind::kLeftHand: v = l_hand(s.index); break;
+      case core::SignalKind::kPosture: v = q(s.index); break;
     }
     values(c) = v;
   }

@@ -1,4 +1,5 @@
-// wbc/simulate.cpp: the 100 Hz control loop over the 1 kHz plant, with the no-fall, no-slide and tracking figures.
+// wbc/simulate.cpp: a reference trajectory played through the robot's tick, with the no-fall, no-slide and
+// tracking figures.
 #include "prescient/wbc/simulate.hpp"
 
 #include <algorithm>
@@ -7,69 +8,34 @@
 #include <string>
 
 #include "prescient/core/error.hpp"
-#include "prescient/wbc/signal_probe.hpp"
 
 namespace prescient::wbc {
 
 namespace {
 
-// 3 s² - 2 s³ and its derivative: a smooth blend from 0 to 1
-double smoothstep(double s) { return s * s * (3.0 - 2.0 * s); }
-double smoothstep_rate(double s) { return 6.0 * s * (1.0 - s); }
+// the delayed command on the reference's grid, checked to carry the same signals
+Eigen::MatrixXd delayed_on_grid(const core::Trajectory& delayed, const core::Trajectory& reference) {
+  delayed.validate();
+  if (delayed.names != reference.names)
+    throw core::InputError(delayed.source, "the delayed command's signals differ from the reference's");
+  return core::resample(delayed, reference.time_s).values;
+}
+
+// the sole frames' positions (left, right)
+std::array<Eigen::Vector3d, 2> soles(const sim::Plant& plant) {
+  return {plant.foot_pose_world(sim::Side::kLeft).position_world_m,
+          plant.foot_pose_world(sim::Side::kRight).position_world_m};
+}
+
+// the margin of the measured ZMP (both feet's centre of pressure) in the polygon; -1 without contact
+double cop_margin(const sim::Plant& plant, const SupportPolygon& polygon) {
+  const sim::FootContact l = plant.foot_contact(sim::Side::kLeft), r = plant.foot_contact(sim::Side::kRight);
+  const double normal = l.normal_force_n + r.normal_force_n;
+  if (!(normal > 0.0)) return -1.0;
+  return polygon.margin_m(((l.normal_force_n * l.cop_world_m + r.normal_force_n * r.cop_world_m) / normal).head<2>());
+}
 
 }  // namespace
-
-UpperBodyGravityCompensation::UpperBodyGravityCompensation(const mjModel& model) {
-  std::size_t k = 0;
-  for (int j = 0; j < sim::kJointCount; ++j) {
-    const std::string name(sim::kJointNames[j]);
-    if (name.find("hip") != std::string::npos || name.find("knee") != std::string::npos ||
-        name.find("ankle") != std::string::npos) {
-      continue;
-    }
-    const int joint = mj_name2id(&model, mjOBJ_JOINT, name.c_str());
-    if (joint < 0 || k >= dofs_.size()) throw core::InputError("model", "no upper-body joint '" + name + "'");
-    dofs_[k++] = model.jnt_dofadr[joint];
-  }
-  if (k != dofs_.size()) throw core::InputError("model", "not 20 upper-body joints");
-}
-
-void UpperBodyGravityCompensation::apply(mjData& data) const {
-  for (const int d : dofs_) data.qfrc_applied[d] = data.qfrc_bias[d];
-}
-
-ReferenceColumns reference_columns(const core::Trajectory& reference) {
-  ReferenceColumns c;
-  c.com_x = reference.index("com_x");
-  c.com_y = reference.index("com_y");
-  c.waist_z = reference.index("waist_z");
-  for (int axis = 0; axis < 3; ++axis) {
-    const std::string suffix(1, static_cast<char>('x' + axis));
-    c.right_hand[axis] = reference.index("right_hand_" + suffix);
-    c.left_hand[axis] = reference.index("left_hand_" + suffix);
-  }
-  for (int j = 0; j < sim::kJointCount; ++j) c.joint[j] = reference.find(sim::kJointNames[j]);
-  return c;
-}
-
-void reference_from_row(const ReferenceColumns& c, const Eigen::Ref<const Eigen::RowVectorXd>& values,
-                        const Eigen::Ref<const Eigen::RowVectorXd>& rates, const sim::JointVector& home_rad,
-                        ControlReference& out) {
-  out.com_xy_m = {values(c.com_x), values(c.com_y)};
-  out.com_xy_m_s = {rates(c.com_x), rates(c.com_y)};
-  out.waist_z_m = values(c.waist_z);
-  out.waist_z_m_s = rates(c.waist_z);
-  for (int axis = 0; axis < 3; ++axis) {
-    out.right_hand_m(axis) = values(c.right_hand[axis]);
-    out.right_hand_m_s(axis) = rates(c.right_hand[axis]);
-    out.left_hand_m(axis) = values(c.left_hand[axis]);
-    out.left_hand_m_s(axis) = rates(c.left_hand[axis]);
-  }
-  for (int j = 0; j < sim::kJointCount; ++j) {
-    out.posture_rad(j) = c.joint[j] >= 0 ? values(c.joint[j]) : home_rad(j);
-    out.posture_rad_s(j) = c.joint[j] >= 0 ? rates(c.joint[j]) : 0.0;
-  }
-}
 
 SimulationReport simulate(const core::Trajectory& reference_in, sim::Plant& plant, WholeBodyController& controller,
                           const SimulationOptions& options) {
@@ -77,161 +43,82 @@ SimulationReport simulate(const core::Trajectory& reference_in, sim::Plant& plan
   reference_in.validate();
   if (reference_in.n_samples() < 2) throw core::InputError(reference_in.source, "a reference needs at least 2 samples");
   const double dt = controller.config().period_s;
-  const int steps_per_tick = std::max(1, static_cast<int>(std::lround(dt / plant.timestep_s())));
-  const ReferenceColumns columns = reference_columns(reference_in);
 
   SimulationReport report;
   report.reference = core::resample_uniform(reference_in, 1.0 / dt);
   const core::Trajectory& ref = report.reference;
-  const int n = ref.n_samples();
-  // rates of change by central differences over +-rate_window ticks (one-sided at the ends)
-  Eigen::MatrixXd rates(n, ref.n_signals());
-  const int w = std::max(1, options.rate_window_ticks);
-  for (int i = 0; i < n; ++i) {
-    const int a = std::max(0, i - w), b = std::min(n - 1, i + w);
-    rates.row(i) = (ref.values.row(b) - ref.values.row(a)) / (ref.time_s(b) - ref.time_s(a));
-  }
-  if (!options.feed_forward) rates.setZero();
+  const int n = ref.n_samples(), n_signals = ref.n_signals();
+  const Eigen::MatrixXd delayed = options.delayed ? delayed_on_grid(*options.delayed, ref) : Eigen::MatrixXd();
 
-  // the output columns: the reference's known ones, the joints it lacks, the diagnostics
-  std::vector<ColumnSignal> out_signals;
+  const RobotModel model(plant, controller, core::SignalLayout(ref.names, ref.units, reference_in.source),
+                         options.tick);
+  RobotData data(model, plant, controller);
+  TickOutput out = make_tick_output(model);
+
+  // the output columns: the reference's, the joints it lacks, the diagnostics
   core::Trajectory& actual = report.actual;
   actual.source = reference_in.source + " (simulated)";
   actual.time_s = ref.time_s;
-  for (int col = 0; col < ref.n_signals(); ++col) {
-    const ColumnSignal s = column_signal(ref.names[col]);
-    if (s.signal == Signal::kUnknown) continue;
-    out_signals.push_back(s);
-    actual.names.push_back(ref.names[col]);
-    actual.units.push_back(ref.units.empty() ? "" : ref.units[col]);
-  }
-  for (int j = 0; j < sim::kJointCount; ++j) {
-    if (columns.joint[j] >= 0) continue;
-    out_signals.push_back({Signal::kJoint, j});
-    actual.names.emplace_back(sim::kJointNames[j]);
-    actual.units.emplace_back("rad");
-  }
-  const int n_known = static_cast<int>(out_signals.size());
-  for (const char* name : {"com_margin_m", "l_foot_slide_m", "r_foot_slide_m"}) {
-    actual.names.emplace_back(name);
-    actual.units.emplace_back("m");
-  }
+  actual.names = ref.names;
+  actual.units = ref.units.empty() ? std::vector<std::string>(ref.names.size()) : ref.units;
+  std::vector<std::string> lacking;
+  for (int j = 0; j < sim::kJointCount; ++j)
+    if (model.columns().joint[static_cast<std::size_t>(j)] < 0) lacking.emplace_back(sim::kJointNames[j]);
+  const SignalProbe lacking_probe(plant, robot_layout(plant, controller,
+                                                      core::SignalLayout(lacking, {}, "the robot's other joints")));
+  for (const std::string& name : lacking) actual.names.push_back(name), actual.units.emplace_back("rad");
+  for (const char* name : {"com_margin_m", "l_foot_slide_m", "r_foot_slide_m"})
+    actual.names.emplace_back(name), actual.units.emplace_back("m");
   actual.values.setZero(n, static_cast<Eigen::Index>(actual.names.size()));
+  Eigen::VectorXd lacking_values(static_cast<Eigen::Index>(lacking.size()));
 
-  plant.reset_home();
-  controller.reset(plant.data());
-  const sim::JointVector home = plant.home_joint_positions_rad();
-  const int r_hand_site = plant.site_id("r_hand_site");
-  const int l_hand_site = plant.site_id("l_hand_site");
   const SupportPolygon& polygon = controller.support_polygon();
-  const UpperBodyGravityCompensation compensation(plant.model());
-
+  const int r_hand_site = plant.site_id("r_hand_site"), l_hand_site = plant.site_id("l_hand_site");
   const int settle_ticks = static_cast<int>(std::lround(options.settle_s / dt));
-  const int lead_ticks = std::max(1, static_cast<int>(std::lround(options.lead_in_s / dt)));
+  const int lead_ticks = std::max(1, static_cast<int>(std::lround(options.tick.engage_s / dt)));
   const int hold_ticks = static_cast<int>(std::lround(options.hold_s / dt));
   const int total_ticks = settle_ticks + lead_ticks + n + hold_ticks;
   const double frame_period_s = options.frame_rate_hz > 0.0 ? 1.0 / options.frame_rate_hz : 0.0;
-  double next_frame_s = 0.0;
-  double next_progress_s = 1.0;
+  double next_frame_s = 0.0, next_progress_s = 1.0, r_sq = 0.0, l_sq = 0.0;
+  report.min_cop_margin_m = data.min_com_margin_m;
+  Eigen::VectorXd desired(n_signals), delayed_now(n_signals);
 
-  const ControlReference home_reference = controller.hold_reference();
-  ControlReference target;
-  reference_from_row(columns, ref.values.row(0), Eigen::RowVectorXd::Zero(ref.n_signals()), home, target);
-  const ControlReference first = target;
-  std::array<Eigen::Vector3d, 2> foot_start{plant.foot_pose_world(sim::Side::kLeft).position_world_m,
-                                            plant.foot_pose_world(sim::Side::kRight).position_world_m};
-  report.min_com_margin_m = polygon.margin_m(plant.com_world_m().head<2>());
-  report.min_cop_margin_m = report.min_com_margin_m;
-  double r_sq = 0.0, l_sq = 0.0;
-
-  for (int tick = 0; tick < total_ticks; ++tick) {
-    const int lead_tick = tick - settle_ticks;
-    const int sample = lead_tick - lead_ticks;  // reference row played at this tick (clamped for the hold)
-    if (lead_tick < 0) {
-      target = home_reference;
-    } else if (sample < 0) {
-      const double s = static_cast<double>(lead_tick + 1) / lead_ticks;
-      const double b = smoothstep(s), rate = smoothstep_rate(s) / options.lead_in_s;
-      target.com_xy_m = home_reference.com_xy_m + b * (first.com_xy_m - home_reference.com_xy_m);
-      target.com_xy_m_s = rate * (first.com_xy_m - home_reference.com_xy_m);
-      target.waist_z_m = home_reference.waist_z_m + b * (first.waist_z_m - home_reference.waist_z_m);
-      target.waist_z_m_s = rate * (first.waist_z_m - home_reference.waist_z_m);
-      target.right_hand_m = home_reference.right_hand_m + b * (first.right_hand_m - home_reference.right_hand_m);
-      target.right_hand_m_s = rate * (first.right_hand_m - home_reference.right_hand_m);
-      target.left_hand_m = home_reference.left_hand_m + b * (first.left_hand_m - home_reference.left_hand_m);
-      target.left_hand_m_s = rate * (first.left_hand_m - home_reference.left_hand_m);
-      target.posture_rad = home_reference.posture_rad + b * (first.posture_rad - home_reference.posture_rad);
-      target.posture_rad_s = rate * (first.posture_rad - home_reference.posture_rad);
-    } else if (sample < n) {
-      reference_from_row(columns, ref.values.row(sample), rates.row(sample), home, target);
-    } else {
-      reference_from_row(columns, ref.values.row(n - 1), Eigen::RowVectorXd::Zero(ref.n_signals()), home, target);
+  for (int tick_index = 0; tick_index < total_ticks; ++tick_index) {
+    const int lead_tick = tick_index - settle_ticks;
+    const int sample = lead_tick - lead_ticks;  // reference row played at this tick (row 0 during the lead-in)
+    const int row = std::clamp(sample, 0, n - 1);
+    desired = ref.values.row(row).transpose();
+    if (options.delayed) delayed_now = delayed.row(row).transpose();
+    TickInput in;
+    in.now_s = tick_index * dt;
+    in.commands_alive = lead_tick >= 0;
+    in.since_last_command_s = in.commands_alive ? 0.0 : 1e9;
+    in.desired = &desired;
+    in.delayed = options.delayed ? &delayed_now : nullptr;
+    if (lead_tick == 0) {  // the slide is measured from the lead-in on (the settling is not the motion's)
+      data.foot_start = soles(plant);
+      data.max_foot_slide_m = data.max_foot_lift_m = 0.0;
     }
-    if (lead_tick == 0) {
-      foot_start = {plant.foot_pose_world(sim::Side::kLeft).position_world_m,
-                    plant.foot_pose_world(sim::Side::kRight).position_world_m};
+    tick(model, data, in, out);
+    if (options.on_tick) options.on_tick(controller.problem(), controller.result(), out.status);
+    if (options.on_frame && frame_period_s > 0.0 && plant.time_s() + 1e-9 >= next_frame_s) {
+      options.on_frame(plant);
+      next_frame_s += frame_period_s;
     }
-
-    const ControlStatus status = controller.step(target);
-    if (options.on_tick) options.on_tick(controller.problem(), controller.result(), status);
-    plant.set_joint_targets_rad(controller.joint_command_rad());
-    for (int k = 0; k < steps_per_tick; ++k) {
-      if (options.gravity_compensation) compensation.apply(plant.data());
-      if (plant.step(1) != sim::PlantStatus::kOk) ++report.plant_unstable_steps;
-      const double margin = polygon.margin_m(plant.com_world_m().head<2>());
-      report.min_com_margin_m = std::min(report.min_com_margin_m, margin);
-      if (options.on_frame && frame_period_s > 0.0 && plant.time_s() + 1e-9 >= next_frame_s) {
-        options.on_frame(plant);
-        next_frame_s += frame_period_s;
-      }
-    }
-    if (lead_tick >= 0) {
-      for (int f = 0; f < 2; ++f) {
-        const Eigen::Vector3d d =
-            plant.foot_pose_world(f == 0 ? sim::Side::kLeft : sim::Side::kRight).position_world_m - foot_start[f];
-        report.max_foot_slide_m = std::max(report.max_foot_slide_m, d.head<2>().norm());
-        report.max_foot_lift_m = std::max(report.max_foot_lift_m, std::abs(d.z()));
-      }
-    }
-    if (plant.root_pose_world().position_world_m.z() < 0.35) report.fell = true;
-    if (lead_tick >= 0) {
-      const sim::FootContact l = plant.foot_contact(sim::Side::kLeft), r = plant.foot_contact(sim::Side::kRight);
-      const double normal = l.normal_force_n + r.normal_force_n;
-      const double margin =
-          normal > 0.0 ? polygon.margin_m(((l.normal_force_n * l.cop_world_m + r.normal_force_n * r.cop_world_m) / normal).head<2>())
-                       : -1.0;
-      report.min_cop_margin_m = std::min(report.min_cop_margin_m, margin);
-    }
+    if (lead_tick >= 0) report.min_cop_margin_m = std::min(report.min_cop_margin_m, cop_margin(plant, polygon));
 
     if (sample >= 0 && sample < n) {
-      const Eigen::Vector3d com = plant.com_world_m();
-      const Eigen::Vector3d r_hand = plant.site_pose_world(r_hand_site).position_world_m;
-      const Eigen::Vector3d l_hand = plant.site_pose_world(l_hand_site).position_world_m;
-      const sim::JointVector q = plant.joint_positions_rad();
-      auto row = actual.values.row(sample);
-      for (int c = 0; c < n_known; ++c) {
-        const ColumnSignal& s = out_signals[c];
-        double v = 0.0;
-        switch (s.signal) {
-          case Signal::kComX: v = com.x(); break;
-          case Signal::kComY: v = com.y(); break;
-          case Signal::kComZ: v = com.z(); break;
-          case Signal::kWaistZ: v = plant.root_pose_world().position_world_m.z(); break;
-          case Signal::kRightHand: v = r_hand(s.index); break;
-          case Signal::kLeftHand: v = l_hand(s.index); break;
-          case Signal::kJoint: v = q(s.index); break;
-          case Signal::kUnknown: break;
-        }
-        row(c) = v;
-      }
-      row(n_known) = polygon.margin_m(com.head<2>());
-      for (int f = 0; f < 2; ++f) {
-        const Eigen::Vector3d d =
-            plant.foot_pose_world(f == 0 ? sim::Side::kLeft : sim::Side::kRight).position_world_m - foot_start[f];
-        row(n_known + 1 + f) = d.head<2>().norm();
-      }
-      const double r_err = (r_hand - target.right_hand_m).norm();
-      const double l_err = (l_hand - target.left_hand_m).norm();
+      auto values = actual.values.row(sample);
+      values.head(n_signals) = out.actual.transpose();
+      lacking_probe.measure(plant, lacking_values);
+      values.segment(n_signals, lacking_values.size()) = lacking_values.transpose();
+      const Eigen::Index diag = n_signals + lacking_values.size();
+      values(diag) = polygon.margin_m(plant.com_world_m().head<2>());
+      const std::array<Eigen::Vector3d, 2> now = soles(plant);
+      for (std::size_t f = 0; f < 2; ++f)
+        values(diag + 1 + static_cast<Eigen::Index>(f)) = (now[f] - data.foot_start[f]).head<2>().norm();
+      const double r_err = (plant.site_pose_world(r_hand_site).position_world_m - data.target.right_hand_m).norm();
+      const double l_err = (plant.site_pose_world(l_hand_site).position_world_m - data.target.left_hand_m).norm();
       r_sq += r_err * r_err;
       l_sq += l_err * l_err;
       report.right_hand_max_m = std::max(report.right_hand_max_m, r_err);
@@ -242,9 +129,15 @@ SimulationReport simulate(const core::Trajectory& reference_in, sim::Plant& plan
       next_progress_s += 1.0;
     }
   }
-  if (report.min_com_margin_m < 0.0) report.fell = true;
   report.right_hand_rms_m = std::sqrt(r_sq / n);
   report.left_hand_rms_m = std::sqrt(l_sq / n);
+  report.min_com_margin_m = data.min_com_margin_m;
+  report.max_foot_slide_m = data.max_foot_slide_m;
+  report.max_foot_lift_m = data.max_foot_lift_m;
+  report.falls = static_cast<int>(data.falls);
+  report.fell = data.falls > 0;
+  report.plant_unstable_steps = static_cast<int>(data.plant_unstable_steps);
+  report.safety = data.safety_counters();
   report.counters = controller.counters();
   report.control_ticks = total_ticks;
   report.simulated_s = plant.time_s();

@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <thread>
@@ -14,6 +16,7 @@
 #include "prescient/net/command_packet.hpp"
 #include "prescient/net/hmac.hpp"
 #include "prescient/promp/task_library.hpp"
+#include "prescient/wbc/tick.hpp"
 
 namespace prescient::runtime {
 namespace {
@@ -25,6 +28,75 @@ const promp::TaskLibrary& bottle_library() {
     return promp::train(motions, promp::TrainOptions{});
   }();
   return library;
+}
+
+// the robot log replayed through a fresh robot tick (wbc::tick, the one the robot process ran): every tick's joint
+// commands and supervised reference must come out the same, bit for bit; returns the ticks compared
+int replay_log_through_the_tick(const std::filesystem::path& log_path, const promp::TaskLibrary& library,
+                                const RobotNodeConfig& cfg) {
+  std::ifstream in(log_path);
+  std::string line;
+  std::getline(in, line);
+  std::vector<std::string> header;
+  for (std::size_t a = 0, b; a <= line.size(); a = b + 1) {
+    b = std::min(line.find(',', a), line.size());
+    header.push_back(line.substr(a, b - a));
+  }
+  const auto column = [&](const std::string& name) {
+    const auto it = std::find(header.begin(), header.end(), name);
+    EXPECT_NE(it, header.end()) << name;
+    return static_cast<std::size_t>(it - header.begin());
+  };
+  const int n = library.n_signals();
+  const std::string first_signal = library.tasks.front().signals.front();
+  const std::size_t now_c = column("now_s"), alive_c = column("alive"), since_c = column("since_last_s"),
+                    desired_c = column("desired_" + first_signal), delayed_c = column("delayed_" + first_signal),
+                    ref_c = column("ref_" + first_signal), q_c = column(std::string("q_cmd_") + std::string(sim::kJointNames[0]));
+  sim::Plant plant;
+  wbc::WholeBodyController controller(plant.model(), cfg.controller);
+  wbc::TickConfig tc;
+  tc.anticipate_balance = cfg.anticipate_balance;
+  tc.engage_s = cfg.engage_s;
+  tc.hold_after_s = cfg.hold_after_s;
+  tc.return_after_s = cfg.return_after_s;
+  tc.return_s = cfg.return_s;
+  const wbc::RobotModel model(plant, controller, promp::signal_layout(library), tc);
+  wbc::RobotData data(model, plant, controller);
+  wbc::TickOutput out = wbc::make_tick_output(model);
+  Eigen::VectorXd desired(n), delayed(n);
+  int ticks = 0;
+  std::vector<double> cells;
+  while (std::getline(in, line)) {
+    cells.clear();
+    for (std::size_t a = 0, b; a <= line.size(); a = b + 1) {
+      b = std::min(line.find(',', a), line.size());
+      cells.push_back(std::strtod(line.c_str() + a, nullptr));  // words (safety, mode) read as 0, unused
+    }
+    EXPECT_EQ(cells.size(), header.size());
+    for (int c = 0; c < n; ++c) {
+      desired(c) = cells[desired_c + static_cast<std::size_t>(c)];
+      delayed(c) = cells[delayed_c + static_cast<std::size_t>(c)];
+    }
+    wbc::TickInput tick_in;
+    tick_in.now_s = cells[now_c];
+    tick_in.commands_alive = cells[alive_c] != 0.0;
+    tick_in.since_last_command_s = cells[since_c];
+    tick_in.desired = &desired;
+    tick_in.delayed = &delayed;
+    wbc::tick(model, data, tick_in, out);
+    for (int c = 0; c < n; ++c)
+      if (out.reference(c) != cells[ref_c + static_cast<std::size_t>(c)]) {
+        ADD_FAILURE() << "tick " << ticks << ": reference " << c << " differs";
+        return ticks;
+      }
+    for (int j = 0; j < sim::kJointCount; ++j)
+      if (controller.joint_command_rad()(j) != cells[q_c + static_cast<std::size_t>(j)]) {
+        ADD_FAILURE() << "tick " << ticks << ": joint command " << sim::kJointNames[j] << " differs";
+        return ticks;
+      }
+    ++ticks;
+  }
+  return ticks;
 }
 
 struct Seen {
@@ -53,6 +125,8 @@ TEST(RobotNodeLoopback, EngagesTracksHoldsAndRejectsForgeries) {
   cfg.hold_after_s = 0.25;
   cfg.return_after_s = 60.0;
   cfg.realtime_priority = false;
+  cfg.controller.qp.time_budget_us = 0.0;  // a loaded machine must not hold a command the replay below would not
+  cfg.log_path = (dir / "robot_log.csv").string();
   const promp::TaskLibrary& library = bottle_library();
   const int n = library.n_signals();
   const int rx = [&] {
@@ -146,23 +220,12 @@ TEST(RobotNodeLoopback, EngagesTracksHoldsAndRejectsForgeries) {
   EXPECT_NEAR(report.clock_offset_s, 3.0, 0.005);  // operator clock - robot clock
   EXPECT_FALSE(report.fell);
   EXPECT_GT(report.ticks, 600u);
+  // the log holds every tick, and replayed through the tick it gives the same joint commands bit for bit
+  EXPECT_EQ(report.log_records_dropped, 0u);
+  EXPECT_EQ(replay_log_through_the_tick(cfg.log_path, library, cfg), static_cast<int>(report.ticks));
   std::printf("[ figures ] ticks %llu, misses %llu, work p99 %.3f ms, max ref step %.5f m, tracking error %.4f m, moved %.4f m\n",
               static_cast<unsigned long long>(report.ticks), static_cast<unsigned long long>(report.deadline_misses),
               report.tick_work_s.to_json().value("p99", 0.0) * 1e3, max_ref_step, tracking_error, moved);
-}
-
-}  // namespace
-}  // namespace prescient::runtime
-
-namespace prescient::runtime {
-namespace {
-
-TEST(BalanceSignal, CoMWaistAndLegsButNotHandsArmsHeadOrTorso) {
-  for (const char* n : {"com_x", "com_y", "com_z", "waist_z", "l_hip_pitch", "r_knee", "l_ankle_roll"})
-    EXPECT_TRUE(balance_signal(n)) << n;
-  for (const char* n : {"right_hand_x", "left_hand_z", "r_elbow", "l_shoulder_pitch", "neck_yaw", "r_wrist_prosup",
-                        "torso_pitch", "torso_yaw", "not_a_signal"})
-    EXPECT_FALSE(balance_signal(n)) << n;
 }
 
 }  // namespace

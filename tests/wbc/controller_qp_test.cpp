@@ -21,7 +21,7 @@ double percentile(std::vector<double> v, double q) {
   return v[std::min(v.size() - 1, static_cast<std::size_t>(q * static_cast<double>(v.size())))];
 }
 
-// the 634 QPs of box_place_container/1 (6.3 s with lead-in and hold), recorded once
+// the 684 QPs of box_place_container/1 (6.8 s with the supervisor's 1.5 s engage ramp and the hold), recorded once
 const std::vector<QpProblem>& recorded() {
   static const std::vector<QpProblem> problems = record_controller_qps(benchmark_motion());
   return problems;
@@ -29,7 +29,7 @@ const std::vector<QpProblem>& recorded() {
 
 TEST(ControllerQp, IpoptFindsTheSameOptimaOnARecordedMotion) {
   const std::vector<QpProblem>& problems = recorded();
-  ASSERT_EQ(problems.size(), 634u);
+  ASSERT_EQ(problems.size(), 684u);
   testing::IpoptReferenceSolver ipopt;
   QpWorkspace ws = make_qp_workspace(problems.front().n, problems.front().m);
   QpResult ours = make_qp_result(problems.front().n, problems.front().m);

@@ -204,7 +204,6 @@ TEST(Simulate, DroppedPredictionHandDipsStand) {
     const core::Trajectory reference = io::read_csv(std::filesystem::path(PRESCIENT_SOURCE_DIR) / file);
     sim::Plant plant;
     SimulationOptions options;
-    options.feed_forward = false;
     WholeBodyController controller(plant.model(), untimed());
     const SimulationReport r = simulate(reference, plant, controller, options);
     std::printf("%s: hands RMS r %.2f l %.2f cm, CoM margin min %.1f mm, feet slide %.3f mm\n", file,

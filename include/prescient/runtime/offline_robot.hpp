@@ -1,8 +1,8 @@
 // runtime/offline_robot.hpp: the robot in the loop of the offline evaluation — `prescient eval compensation
 // --on-robot` and the demo's offline figures play each replay's references through the whole-body controller and
-// the MuJoCo robot, as `prescient robot` plays them (the balance signals from the delayed command unless
-// anticipate_balance, no feed-forward), so that the offline errors are those of the robot the operator sees and can
-// be compared with the live system's measured states like for like.
+// the MuJoCo robot through the robot's own tick (wbc/tick.hpp, the one `prescient robot` runs: the balance signals
+// from the delayed command unless anticipate_balance, the supervisor's bounds and slew limits, no feed-forward), so
+// that the offline errors are those of the robot the operator sees and compare with the live system's like for like.
 #pragma once
 
 #include <functional>

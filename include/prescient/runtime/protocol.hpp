@@ -16,6 +16,7 @@
 
 #include "prescient/net/command_packet.hpp"
 #include "prescient/net/hmac.hpp"
+#include "prescient/wbc/safety.hpp"
 
 namespace prescient::runtime {
 
@@ -43,16 +44,9 @@ std::size_t encode_keyframe_request(std::uint64_t sequence, net::HmacKey* key, s
 net::PacketStatus decode_keyframe_request(std::span<const std::uint8_t> datagram, net::HmacKey* key,
                                           net::ReplayWindow* window, std::uint64_t& sequence);
 
-// the robot's safety supervisor state, sent with every state packet
-enum class SafetyState : std::uint8_t {
-  kWaiting = 0,    // no command yet: holding the home posture
-  kEngaging = 1,   // ramping from where the robot is to the commanded reference
-  kTracking = 2,   // executing the (compensated or delayed) reference
-  kHolding = 3,    // commands stopped for longer than hold_after_s: holding the last safe reference
-  kReturning = 4,  // commands stopped for longer than return_after_s: ramping slowly to the safe posture
-  kSafe = 5,       // at the safe posture, waiting for commands (then kEngaging again)
-};
-const char* to_string(SafetyState state);
+// the robot's safety supervisor state (wbc/safety.hpp), sent with every state packet
+using wbc::SafetyState;
+using wbc::to_string;
 
 // the values after the signals in a state packet (StateLayout::meta), in this order
 enum Meta : int {

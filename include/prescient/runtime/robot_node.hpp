@@ -30,8 +30,9 @@
 #include "prescient/promp/task_library.hpp"
 #include "prescient/runtime/latency_series.hpp"
 #include "prescient/runtime/protocol.hpp"
-#include "prescient/runtime/safety.hpp"
 #include "prescient/sim/camera.hpp"
+#include "prescient/wbc/controller.hpp"
+#include "prescient/wbc/safety.hpp"
 
 namespace prescient::runtime {
 
@@ -46,8 +47,9 @@ struct RobotNodeConfig {
   std::string key_file;               // pre-shared HMAC key: packets without a valid tag are dropped (empty: none)
   bool compensate = true;             // false: the robot executes the newest received command (the baseline)
   bool anticipate_balance = false;    // also the balance signals (CoM, waist, legs) from the prediction;
-                                      // false: those follow the delayed command (see balance_signal)
+                                      // false: those follow the delayed command (wbc::robot_layout says why)
   compensate::CompensatorConfig compensator;  // its backward delay is the default until a link report arrives
+  wbc::ControllerConfig controller;   // the whole-body controller's weights, caps and QP time budget
   std::string model_path;             // MJCF; empty: sim::default_model_path()
   double duration_s = 0.0;            // stop after this long (0: when stop is set)
   double engage_s = 1.5, hold_after_s = 0.25, return_after_s = 3.0, return_s = 4.0;  // SafetyConfig
@@ -58,7 +60,9 @@ struct RobotNodeConfig {
   bool stream_video = true;           // VP8 over RTP to the peer (video::RtpVp8Encoder), frame ids in the pixels
   int video_bitrate_kbps = 1000;
   FrameSink on_frame;                 // also called with every frame (after the id is painted), e.g. for tests
-  std::string log_path;               // CSV of every tick (empty: none)
+  std::string log_path;               // CSV of every tick (empty: none): what the tick read (now_s, alive,
+                                      // since_last_s, desired_*, delayed_*) at full precision, what it did (ref_*,
+                                      // act_*, the joint commands q_cmd_*); written by a log thread, never the tick
   bool realtime_priority = true;      // try SCHED_FIFO for the control thread (ignored when not permitted)
 };
 
@@ -74,7 +78,7 @@ struct RobotReport {
                 rtp_bytes = 0;
   std::string video_error;                 // why no video is streamed ("" when it is)
   compensate::PacketStats compensator_packets;
-  SafetyCounters safety;
+  wbc::SafetyCounters safety;
   std::array<double, 6> safety_time_s{};   // seconds spent in each SafetyState
   double tau_b_s = 0.0;                    // the last backward delay anticipated
   std::uint64_t tau_b_updates = 0;
@@ -84,19 +88,10 @@ struct RobotReport {
   std::vector<double> fall_times_s;        // since the schedule started
   double min_com_margin_m = 0.0, max_foot_slide_m = 0.0, min_pelvis_z_m = 0.0;
   std::uint64_t controller_failures = 0, plant_unstable = 0, non_finite_commands = 0;
+  std::uint64_t log_records_dropped = 0;   // tick records the log thread could not keep up with
   double elapsed_s = 0.0;
   nlohmann::json to_json() const;
 };
-
-// the signals that carry the robot's balance: the CoM ground projection and height, the waist height and the leg
-// joints. On our simulated robot the predicted whole-body references of a misrecognised squat (a bottle reach
-// taken for box_pick_low) tipped it over its heels in the live demo although each signal stayed in range; by
-// default these follow the operator's delayed command (demonstrated, consistent, always balanceable) and the
-// hands, arms, head and torso are anticipated (RobotNodeConfig::anticipate_balance). The torso is not one of them:
-// with it delayed the hands reached for predicted places from a delayed posture (`prescient eval compensation
-// --on-robot`, the 41 generated test motions: right hand after the transition 2.95 / 7.72 cm = 0.38 with the torso
-// delayed, 2.38 / 7.72 = 0.31 anticipated, no fall); the waist anticipated too made two of them fall
-bool balance_signal(const std::string& name);
 
 class RobotNode {
  public:

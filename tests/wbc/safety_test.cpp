@@ -1,12 +1,12 @@
-// tests/runtime/safety_test.cpp: the supervisor ramps at every hand-over, holds, returns, resumes, refuses garbage.
-#include "prescient/runtime/safety.hpp"
+// wbc/safety_test.cpp: the supervisor ramps at every hand-over, holds, returns, resumes, refuses garbage.
+#include "prescient/wbc/safety.hpp"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <limits>
 
-namespace prescient::runtime {
+namespace prescient::wbc {
 namespace {
 
 constexpr double kDt = 0.01;
@@ -145,4 +145,4 @@ TEST(Safety, RefusesInconsistentConfiguration) {
 }
 
 }  // namespace
-}  // namespace prescient::runtime
+}  // namespace prescient::wbc

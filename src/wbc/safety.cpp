@@ -1,11 +1,11 @@
-// runtime/safety.cpp: the safety supervisor's state machine.
-#include "prescient/runtime/safety.hpp"
+// wbc/safety.cpp: the safety supervisor's state machine.
+#include "prescient/wbc/safety.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
-namespace prescient::runtime {
+namespace prescient::wbc {
 
 namespace {
 double smoothstep(double s) {
@@ -13,6 +13,18 @@ double smoothstep(double s) {
   return s * s * (3.0 - 2.0 * s);
 }
 }  // namespace
+
+const char* to_string(SafetyState state) {
+  switch (state) {
+    case SafetyState::kWaiting: return "waiting";
+    case SafetyState::kEngaging: return "engaging";
+    case SafetyState::kTracking: return "tracking";
+    case SafetyState::kHolding: return "holding";
+    case SafetyState::kReturning: return "returning";
+    case SafetyState::kSafe: return "safe";
+  }
+  return "unknown";
+}
 
 SafetySupervisor::SafetySupervisor(SafetyConfig config) : config_(std::move(config)) {
   const auto n = config_.safe.size();
@@ -116,4 +128,4 @@ SafetyState SafetySupervisor::step(double now_s, bool commands_alive, double sin
   return state_;
 }
 
-}  // namespace prescient::runtime
+}  // namespace prescient::wbc

@@ -1,4 +1,4 @@
-// runtime/safety.hpp: the robot's safety supervisor — what reference the controller gets, whatever the link does.
+// wbc/safety.hpp: the robot's safety supervisor — what reference the controller gets, whatever the link does.
 //
 //   waiting --(commands flow)--> engaging --(ramp done)--> tracking
 //      ^                            |   ^                     |
@@ -18,9 +18,20 @@
 
 #include <Eigen/Core>
 
-#include "prescient/runtime/protocol.hpp"
 
-namespace prescient::runtime {
+namespace prescient::wbc {
+
+// the safety supervisor's state (sent with every state packet by the robot process)
+enum class SafetyState : std::uint8_t {
+  kWaiting = 0,    // no command yet: holding the home posture
+  kEngaging = 1,   // ramping from where the robot is to the commanded reference
+  kTracking = 2,   // executing the (compensated or delayed) reference
+  kHolding = 3,    // commands stopped for longer than hold_after_s: holding the last safe reference
+  kReturning = 4,  // commands stopped for longer than return_after_s: ramping slowly to the safe posture
+  kSafe = 5,       // at the safe posture, waiting for commands (then kEngaging again)
+};
+inline constexpr int kSafetyStateCount = 6;
+const char* to_string(SafetyState state);
 
 struct SafetyConfig {
   double engage_s = 1.5;       // ramp from the current reference to the commanded one
@@ -66,4 +77,4 @@ class SafetySupervisor {
   SafetyCounters counters_;
 };
 
-}  // namespace prescient::runtime
+}  // namespace prescient::wbc
