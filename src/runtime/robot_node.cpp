@@ -43,6 +43,19 @@ void sleep_until_ns(std::int64_t t_ns) {
   }
 }
 
+// both cameras rendered from a snapshot, side by side in one frame (a camera the model lacks stays black)
+void compose_cameras(sim::CameraRenderer& renderer, mjData& snapshot, std::array<int, 2> cameras,
+                     sim::RgbImage& frame) {
+  for (std::size_t c = 0; c < cameras.size(); ++c) {
+    if (cameras[c] < 0) continue;
+    const sim::RgbImage& img = renderer.render(snapshot, cameras[c]);
+    const std::size_t row = static_cast<std::size_t>(img.width_px) * 3;
+    for (int y = 0; y < img.height_px; ++y)
+      std::copy_n(img.rgb.begin() + static_cast<std::ptrdiff_t>(static_cast<std::size_t>(y) * row), row,
+                  frame.rgb.begin() + static_cast<std::ptrdiff_t>(static_cast<std::size_t>(y) * row * 2 + c * row));
+  }
+}
+
 // one control tick's record, for the log thread (fixed size: it crosses a preallocated queue). Everything the tick
 // read is there at full precision, so that a log replayed through wbc::tick gives the same joint commands.
 struct TickRecord {
@@ -227,8 +240,11 @@ struct RobotNode::Impl {
   core::SpscQueue<TickRecord> log_queue{1024};  // 10 s of ticks
 
   void net_loop(const std::atomic<bool>& stop);
+  void on_command(std::span<const std::uint8_t> d, std::int64_t arrival, net::ReplayWindow& window,
+                  net::Command& command);
   void predictor_loop(const std::atomic<bool>& stop, std::int64_t t0_ns, double dt);
   void render_loop(const std::atomic<bool>& stop);
+  void start_encoder(int width_px, int height_px, std::optional<video::RtpVp8Encoder>& encoder);
   void log_loop(const std::atomic<bool>& stop, std::ostream& out);
   void control_loop(const std::atomic<bool>& stop_requested, const std::function<void(const RobotReport&)>& progress,
                     const wbc::RobotModel& model, wbc::RobotData& data, wbc::TickOutput& out, std::int64_t t0_ns,
@@ -239,8 +255,48 @@ struct RobotNode::Impl {
                         double last_frame_id);
   void account(const wbc::RobotData& data, const Published& pub, SafetyState safety, double now_s, double late_s,
                double work_s, bool missed, double dt);
+  void fill_record(double now_s, double t0_s, const wbc::TickInput& in, double late_s, double work_s,
+                   const Published& pub, const Eigen::VectorXd& desired, const wbc::TickOutput& out,
+                   const wbc::RobotData& data, TickRecord& record) const;
   RobotReport progress_snapshot();
 };
+
+// one command datagram: authenticated, of this library's size, its stamp placed on the robot clock, into the
+// predictor's mailbox
+void RobotNode::Impl::on_command(std::span<const std::uint8_t> d, std::int64_t arrival, net::ReplayWindow& window,
+                                 net::Command& command) {
+  const net::PacketStatus st = net::decode_command(d, key_ptr(), &window, command);
+  if (st != net::PacketStatus::kOk) {
+    ++net_counters.command_rejected[static_cast<std::size_t>(st)];
+    return;
+  }
+  if (command.count != n) {
+    ++net_counters.wrong_signal_count;
+    return;
+  }
+  net::ClockMapping m;
+  {
+    std::lock_guard lock(sync_mutex);
+    m = mapping;
+  }
+  if (!m.valid) return;  // no clock sync yet: a stamp cannot be placed on this clock
+  compensate::CommandPacket p;
+  p.stamp_s = static_cast<double>(m.to_local(command.operator_stamp_ns)) * 1e-9;
+  p.sequence = command.sequence;
+  p.n_signals = command.count;
+  std::copy_n(command.reference.begin(), command.count, p.reference.begin());
+  {
+    std::lock_guard lock(mailbox_mutex);
+    if (mailbox.size() < mailbox.capacity()) mailbox.push_back(p);
+  }
+  ++net_counters.commands_accepted;
+  last_arrival_ns.store(arrival);
+  if (command.sequence >= newest_sequence.load()) {
+    newest_sequence.store(command.sequence);
+    newest_stamp_ns.store(command.operator_stamp_ns);
+    newest_receive_ns.store(arrival);
+  }
+}
 
 void RobotNode::Impl::net_loop(const std::atomic<bool>& stop) {
   std::vector<std::uint8_t> buf(net::kMaxUdpPayloadBytes);
@@ -267,40 +323,9 @@ void RobotNode::Impl::net_loop(const std::atomic<bool>& stop) {
     const std::span<const std::uint8_t> d(buf.data(), r.size_bytes);
     ++net_counters.datagrams;
     switch (classify(d)) {
-      case DatagramKind::kCommand: {
-        const net::PacketStatus st = net::decode_command(d, key_ptr(), &window, command);
-        if (st != net::PacketStatus::kOk) {
-          ++net_counters.command_rejected[static_cast<std::size_t>(st)];
-          break;
-        }
-        if (command.count != n) {
-          ++net_counters.wrong_signal_count;
-          break;
-        }
-        net::ClockMapping m;
-        {
-          std::lock_guard lock(sync_mutex);
-          m = mapping;
-        }
-        if (!m.valid) break;  // no clock sync yet: a stamp cannot be placed on this clock
-        compensate::CommandPacket p;
-        p.stamp_s = static_cast<double>(m.to_local(command.operator_stamp_ns)) * 1e-9;
-        p.sequence = command.sequence;
-        p.n_signals = command.count;
-        std::copy_n(command.reference.begin(), command.count, p.reference.begin());
-        {
-          std::lock_guard lock(mailbox_mutex);
-          if (mailbox.size() < mailbox.capacity()) mailbox.push_back(p);
-        }
-        ++net_counters.commands_accepted;
-        last_arrival_ns.store(arrival);
-        if (command.sequence >= newest_sequence.load()) {
-          newest_sequence.store(command.sequence);
-          newest_stamp_ns.store(command.operator_stamp_ns);
-          newest_receive_ns.store(arrival);
-        }
+      case DatagramKind::kCommand:
+        on_command(d, arrival, window, command);
         break;
-      }
       case DatagramKind::kKeyframeRequest: {
         std::uint64_t seq = 0;
         if (decode_keyframe_request(d, key_ptr(), &keyframe_window, seq) == net::PacketStatus::kOk) {
@@ -393,6 +418,23 @@ void RobotNode::Impl::predictor_loop(const std::atomic<bool>& stop, std::int64_t
   }
 }
 
+// the VP8/RTP encoder of the composite frame, or none (said on stderr and in the report) when video is off or fails
+void RobotNode::Impl::start_encoder(int width_px, int height_px, std::optional<video::RtpVp8Encoder>& encoder) {
+  if (!config.stream_video) return;
+  try {
+    video::EncoderConfig ec;
+    ec.width_px = width_px;
+    ec.height_px = height_px;
+    ec.fps = config.frame_rate_hz;
+    ec.bitrate_kbps = config.video_bitrate_kbps;
+    encoder.emplace(ec);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "robot: no video stream (%s)\n", e.what());
+    std::lock_guard report_lock(report_mutex);
+    report.video_error = e.what();
+  }
+}
+
 void RobotNode::Impl::render_loop(const std::atomic<bool>& stop) {
   std::optional<sim::CameraRenderer> renderer;
   try {
@@ -413,20 +455,7 @@ void RobotNode::Impl::render_loop(const std::atomic<bool>& stop) {
   frame.rgb.assign(static_cast<std::size_t>(frame.width_px) * static_cast<std::size_t>(frame.height_px) * 3, 0);
   const auto sender = [this](std::span<const std::uint8_t> d) { send(d); };
   std::optional<video::RtpVp8Encoder> encoder;
-  if (config.stream_video) {
-    try {
-      video::EncoderConfig ec;
-      ec.width_px = frame.width_px;
-      ec.height_px = frame.height_px;
-      ec.fps = config.frame_rate_hz;
-      ec.bitrate_kbps = config.video_bitrate_kbps;
-      encoder.emplace(ec);
-    } catch (const std::exception& e) {
-      std::fprintf(stderr, "robot: no video stream (%s)\n", e.what());
-      std::lock_guard report_lock(report_mutex);
-      report.video_error = e.what();
-    }
-  }
+  start_encoder(frame.width_px, frame.height_px, encoder);
   std::uint64_t rtp_packets = 0, rtp_bytes = 0;
   const auto rtp_sender = [&](std::span<const std::uint8_t> d) {
     send(d);
@@ -451,16 +480,7 @@ void RobotNode::Impl::render_loop(const std::atomic<bool>& stop) {
       if (!snapshot_ready) continue;
       const double start = static_cast<double>(clock.now_ns()) * 1e-9;
       // render while holding the snapshot (the control thread only tries to lock it, never waits)
-      const int cams[2] = {head, external};
-      for (int c = 0; c < 2; ++c) {
-        if (cams[c] < 0) continue;
-        const sim::RgbImage& img = renderer->render(*snapshot, cams[c]);
-        const std::size_t row = static_cast<std::size_t>(img.width_px) * 3;
-        for (int y = 0; y < img.height_px; ++y)
-          std::copy_n(img.rgb.begin() + static_cast<std::ptrdiff_t>(y * row), row,
-                      frame.rgb.begin() + static_cast<std::ptrdiff_t>(static_cast<std::size_t>(y) * row * 2 +
-                                                                      static_cast<std::size_t>(c) * row));
-      }
+      compose_cameras(*renderer, *snapshot, {head, external}, frame);
       id = snapshot_id;
       stamp = snapshot_stamp_ns;
       snapshot_ready = false;
@@ -769,25 +789,8 @@ void RobotNode::Impl::control_loop(const std::atomic<bool>& stop_requested,
     const std::int64_t end_ns = clock.now_ns();
     const double work = static_cast<double>(end_ns - start_ns) * 1e-9;
     account(data, pub, out.safety, now_s, late, work, end_ns > scheduled + dt_ns, dt);
-    if (config.log_path.size() > 0) {
-      record.now_s = now_s;
-      record.t_s = now_s - t0_s;
-      record.since_last_s = in.since_last_command_s;
-      record.late_s = late;
-      record.work_s = work;
-      record.alpha = pub.alpha;
-      record.tau_f_s = pub.tau_f_s;
-      record.tau_b_s = pub.tau_b_s;
-      record.task = pub.task;
-      record.mode = pub.mode;
-      record.safety = out.safety;
-      record.alive = in.commands_alive;
-      record.compensated = config.compensate;
-      std::copy_n(desired.data(), n, record.desired.begin());
-      std::copy_n(pub.delayed.data(), n, record.delayed.begin());
-      std::copy_n(out.reference.data(), n, record.reference.begin());
-      std::copy_n(out.actual.data(), n, record.actual.begin());
-      record.q_command = data.controller.joint_command_rad();
+    if (!config.log_path.empty()) {
+      fill_record(now_s, t0_s, in, late, work, pub, desired, out, data, record);
       log_queue.push(record);
     }
     if (progress && now_s - t0_s >= next_progress) {
@@ -795,6 +798,30 @@ void RobotNode::Impl::control_loop(const std::atomic<bool>& stop_requested,
       progress(progress_snapshot());
     }
   }
+}
+
+// the tick's record for the log thread: what wbc::tick read and what it did
+void RobotNode::Impl::fill_record(double now_s, double t0_s, const wbc::TickInput& in, double late_s, double work_s,
+                                  const Published& pub, const Eigen::VectorXd& desired, const wbc::TickOutput& out,
+                                  const wbc::RobotData& data, TickRecord& record) const {
+  record.now_s = now_s;
+  record.t_s = now_s - t0_s;
+  record.since_last_s = in.since_last_command_s;
+  record.late_s = late_s;
+  record.work_s = work_s;
+  record.alpha = pub.alpha;
+  record.tau_f_s = pub.tau_f_s;
+  record.tau_b_s = pub.tau_b_s;
+  record.task = pub.task;
+  record.mode = pub.mode;
+  record.safety = out.safety;
+  record.alive = in.commands_alive;
+  record.compensated = config.compensate;
+  std::copy_n(desired.data(), n, record.desired.begin());
+  std::copy_n(pub.delayed.data(), n, record.delayed.begin());
+  std::copy_n(out.reference.data(), n, record.reference.begin());
+  std::copy_n(out.actual.data(), n, record.actual.begin());
+  record.q_command = data.controller.joint_command_rad();
 }
 
 RobotReport RobotNode::Impl::progress_snapshot() {

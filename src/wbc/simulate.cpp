@@ -35,6 +35,39 @@ double cop_margin(const sim::Plant& plant, const SupportPolygon& polygon) {
   return polygon.margin_m(((l.normal_force_n * l.cop_world_m + r.normal_force_n * r.cop_world_m) / normal).head<2>());
 }
 
+// the simulated trajectory's columns (the reference's, the joints it lacks, com_margin_m and the foot slides) on the
+// reference's grid; returns the probe of the lacking joints
+SignalProbe start_actual(const std::string& source, const core::Trajectory& ref, const RobotModel& model,
+                         const sim::Plant& plant, const WholeBodyController& controller, core::Trajectory& actual) {
+  actual.source = source + " (simulated)";
+  actual.time_s = ref.time_s;
+  actual.names = ref.names;
+  actual.units = ref.units.empty() ? std::vector<std::string>(ref.names.size()) : ref.units;
+  std::vector<std::string> lacking;
+  for (int j = 0; j < sim::kJointCount; ++j)
+    if (model.columns().joint[static_cast<std::size_t>(j)] < 0) lacking.emplace_back(sim::kJointNames[j]);
+  for (const std::string& name : lacking) actual.names.push_back(name), actual.units.emplace_back("rad");
+  for (const char* name : {"com_margin_m", "l_foot_slide_m", "r_foot_slide_m"})
+    actual.names.emplace_back(name), actual.units.emplace_back("m");
+  actual.values.setZero(ref.n_samples(), static_cast<Eigen::Index>(actual.names.size()));
+  return SignalProbe(plant, robot_layout(plant, controller, core::SignalLayout(lacking, {}, "the robot's other joints")));
+}
+
+// one row of the simulated trajectory after a tick
+void record_sample(const TickOutput& out, const SignalProbe& lacking_probe, const RobotData& data,
+                   const SupportPolygon& polygon, Eigen::VectorXd& lacking_values,
+                   Eigen::Ref<Eigen::RowVectorXd, 0, Eigen::InnerStride<>> row) {
+  const auto n_signals = out.actual.size();
+  row.head(n_signals) = out.actual.transpose();
+  lacking_probe.measure(data.plant, lacking_values);
+  row.segment(n_signals, lacking_values.size()) = lacking_values.transpose();
+  const Eigen::Index diag = n_signals + lacking_values.size();
+  row(diag) = polygon.margin_m(data.plant.com_world_m().head<2>());
+  const std::array<Eigen::Vector3d, 2> now = soles(data.plant);
+  for (std::size_t f = 0; f < 2; ++f)
+    row(diag + 1 + static_cast<Eigen::Index>(f)) = (now[f] - data.foot_start[f]).head<2>().norm();
+}
+
 }  // namespace
 
 SimulationReport simulate(const core::Trajectory& reference_in, sim::Plant& plant, WholeBodyController& controller,
@@ -56,22 +89,8 @@ SimulationReport simulate(const core::Trajectory& reference_in, sim::Plant& plan
   TickOutput out = make_tick_output(model);
 
   // the output columns: the reference's, the joints it lacks, the diagnostics
-  core::Trajectory& actual = report.actual;
-  actual.source = reference_in.source + " (simulated)";
-  actual.time_s = ref.time_s;
-  actual.names = ref.names;
-  actual.units = ref.units.empty() ? std::vector<std::string>(ref.names.size()) : ref.units;
-  std::vector<std::string> lacking;
-  for (int j = 0; j < sim::kJointCount; ++j)
-    if (model.columns().joint[static_cast<std::size_t>(j)] < 0) lacking.emplace_back(sim::kJointNames[j]);
-  const SignalProbe lacking_probe(plant, robot_layout(plant, controller,
-                                                      core::SignalLayout(lacking, {}, "the robot's other joints")));
-  for (const std::string& name : lacking) actual.names.push_back(name), actual.units.emplace_back("rad");
-  for (const char* name : {"com_margin_m", "l_foot_slide_m", "r_foot_slide_m"})
-    actual.names.emplace_back(name), actual.units.emplace_back("m");
-  actual.values.setZero(n, static_cast<Eigen::Index>(actual.names.size()));
-  Eigen::VectorXd lacking_values(static_cast<Eigen::Index>(lacking.size()));
-
+  const SignalProbe lacking_probe = start_actual(reference_in.source, ref, model, plant, controller, report.actual);
+  Eigen::VectorXd lacking_values(lacking_probe.size());
   const SupportPolygon& polygon = controller.support_polygon();
   const int r_hand_site = plant.site_id("r_hand_site"), l_hand_site = plant.site_id("l_hand_site");
   const int settle_ticks = static_cast<int>(std::lround(options.settle_s / dt));
@@ -108,15 +127,7 @@ SimulationReport simulate(const core::Trajectory& reference_in, sim::Plant& plan
     if (lead_tick >= 0) report.min_cop_margin_m = std::min(report.min_cop_margin_m, cop_margin(plant, polygon));
 
     if (sample >= 0 && sample < n) {
-      auto values = actual.values.row(sample);
-      values.head(n_signals) = out.actual.transpose();
-      lacking_probe.measure(plant, lacking_values);
-      values.segment(n_signals, lacking_values.size()) = lacking_values.transpose();
-      const Eigen::Index diag = n_signals + lacking_values.size();
-      values(diag) = polygon.margin_m(plant.com_world_m().head<2>());
-      const std::array<Eigen::Vector3d, 2> now = soles(plant);
-      for (std::size_t f = 0; f < 2; ++f)
-        values(diag + 1 + static_cast<Eigen::Index>(f)) = (now[f] - data.foot_start[f]).head<2>().norm();
+      record_sample(out, lacking_probe, data, polygon, lacking_values, report.actual.values.row(sample));
       const double r_err = (plant.site_pose_world(r_hand_site).position_world_m - data.target.right_hand_m).norm();
       const double l_err = (plant.site_pose_world(l_hand_site).position_world_m - data.target.left_hand_m).norm();
       r_sq += r_err * r_err;

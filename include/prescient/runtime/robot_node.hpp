@@ -6,8 +6,10 @@
 //   predictor thread: every 10 ms, the mailbox's commands (stamps mapped to the robot clock) -> Compensator::step ->
 //                     the published output (reference and its future buffer, S26)
 //   control thread  : every 10 ms on an absolute schedule: the published reference (or, when the predictor is late,
-//                     the matching sample of its future buffer) -> SafetySupervisor -> WholeBodyController -> plant
-//                     (10 x 1 ms physics) -> state packet; deadline = the tick's work ends before the next tick
+//                     the matching sample of its future buffer) -> wbc::tick (balance signals from the delayed
+//                     command, SafetySupervisor, controller, 10 x 1 ms physics, probe, fall reset) -> state packet;
+//                     deadline = the tick's work ends before the next tick; its record -> the log thread's queue
+//   log thread      : the tick records (core::SpscQueue, no lock, a full queue drops and counts) -> robot_log.csv
 //   render thread   : at frame_rate_hz of simulated time, a snapshot of the plant -> both cameras side by side ->
 //                     the frame id painted -> VP8/RTP (video module) -> the peer, off the control thread
 // The compensator runs off the control thread because a recognition attempt costs milliseconds (docs/speed.md): the
