@@ -428,6 +428,12 @@ struct OperatorNode::Impl {
     log.values.reserve(cols.size() * 4096);
   }
 
+  // the parts of OperatorNode::summary()
+  nlohmann::json states_json() const;
+  nlohmann::json link_json() const;
+  nlohmann::json latency_json() const;
+  nlohmann::json schedule_json() const;
+  nlohmann::json live_json() const;
   double since_start_s(std::int64_t t_ns) const { return static_cast<double>(t_ns - start_ns) * 1e-9; }
   bool stopping() const { return stop->load() || receive_stop.load(); }
   // the send thread stops on the caller's flag, or when another thread failed
@@ -825,6 +831,127 @@ void OperatorNode::run(const std::atomic<bool>& stop) {
     if (e) std::rethrow_exception(e);
 }
 
+// the summary's state counts
+nlohmann::json OperatorNode::Impl::states_json() const {
+  nlohmann::json out;
+  nlohmann::json rejected = nlohmann::json::object();
+  std::uint64_t rejected_total = bad_layout;
+  for (std::size_t s = 1; s < net::kPacketStatusCount; ++s) {
+    rejected[net::to_string(static_cast<net::PacketStatus>(s))] = state_status[s];
+    rejected_total += state_status[s];
+  }
+  rejected["bad_layout"] = bad_layout;
+  out["states"] = {{"received", states_received},
+                   {"decoded", states_decoded.load()},
+                   {"rejected", rejected},
+                   {"rejected_total", rejected_total},
+                   {"before_sync", before_sync},
+                   {"played", states_played.load()},
+                   {"layout_values", layout.count()}};
+  return out;
+}
+
+// the summary's jitter buffer and clock sync
+nlohmann::json OperatorNode::Impl::link_json() const {
+  nlohmann::json out;
+  const net::JitterBufferStats& js = jitter.stats();
+  out["jitter_buffer"] = {{"length_s", config.jitter_buffer_s},
+                          {"base_delay_s", config.backward_delay_s},
+                          {"playout_delay_s", static_cast<double>(jitter.delay_ns()) * 1e-9},
+                          {"pushed", js.pushed},
+                          {"played", js.played},
+                          {"late", js.late},
+                          {"duplicates", js.duplicates},
+                          {"overflow", js.overflow},
+                          {"oversized", js.oversized},
+                          {"max_occupancy", js.max_occupancy},
+                          {"added_latency_mean_s", js.added_s.mean},
+                          {"added_latency_std_s", js.added_s.std()},
+                          {"added_trend", js.added_trend()},
+                          {"transit_mean_s", js.transit_s.mean},
+                          {"transit_std_s", js.transit_s.std()}};
+  const net::ClockMapping& cm = sync.mapping();
+  out["clock_sync"] = {{"valid", cm.valid},
+                       {"samples", sync.estimator().size()},
+                       {"offset_s", cm.offset_ns * 1e-9},
+                       {"drift_ppm", cm.drift * 1e6},
+                       {"rtt_min_s", static_cast<double>(sync.estimator().min_delay_ns()) * 1e-9},
+                       {"rtt_last_s", static_cast<double>(sync.estimator().last_delay_ns()) * 1e-9},
+                       {"residual_rms_s", sync.estimator().residual_rms_ns() * 1e-9},
+                       {"rejected", sync.rejected()}};
+  return out;
+}
+
+// the summary's per-stage latencies
+nlohmann::json OperatorNode::Impl::latency_json() const {
+  nlohmann::json lat;
+  lat["capture_to_send"] = running_summary(capture_to_send_s);
+  lat["forward_transit"] = forward_transit.to_json();
+  lat["robot_command_receive_to_state"] = robot_command_to_state.to_json();
+  const char* stages[kRobotStages] = {"robot_compensator_start_rel_state", "robot_compensator_end_rel_state",
+                                      "robot_controller_end_rel_state", "robot_physics_end_rel_state"};
+  for (int k = 0; k < kRobotStages; ++k) lat[stages[k]] = robot_stage[static_cast<std::size_t>(k)].to_json();
+  lat["robot_tick_late"] = robot_tick_late.to_json();
+  lat["state_transit"] = transit.to_json();
+  lat["jitter_buffer_hold"] = hold.to_json();
+  lat["playout_late"] = playout_late.to_json();
+  lat["round_trip_command_to_playout"] = round_trip.to_json();
+  return lat;
+}
+
+// the summary's schedule
+nlohmann::json OperatorNode::Impl::schedule_json() const {
+  nlohmann::json out;
+  nlohmann::json motions = nlohmann::json::array();
+  const double dt = 1.0 / config.rate_hz;
+  for (std::size_t i = 0; i < schedule.motions.size(); ++i) {
+    const ScheduleEntry& e = schedule.motions[i];
+    nlohmann::json mj = {{"index", i}, {"task", e.task}, {"id", e.id}, {"source", e.source}};
+    if (!config.live) {
+      mj["start_s"] = e.first_tick * dt;
+      mj["motion_start_s"] = e.motion_first_tick * dt;
+      mj["motion_end_s"] = e.motion_last_tick * dt;
+      mj["end_s"] = (e.last_tick + 1) * dt;
+    }
+    motions.push_back(mj);
+  }
+  out["schedule"] = {{"motions", motions}, {"ticks", schedule.n_ticks()}, {"duration_s", schedule.n_ticks() * dt}};
+  return out;
+}
+
+// the summary's live MVN input: header layouts of the accepted datagrams, items skipped and datagrams rejected
+nlohmann::json OperatorNode::Impl::live_json() const {
+  nlohmann::json out = {{"listen", mvn_endpoint.to_string()},
+                         {"frames", live_frames.load()},
+                         {"invalid_frames", live_invalid_frames},
+                         {"datagrams", mvn_counts.datagrams},
+                         {"datagrams_rejected", mvn_counts.rejected_total()},
+                         {"frames_dropped", mvn_counts.frames_dropped},
+                         {"parts_after_frame", mvn_counts.parts_after_frame}};
+  // what the MVN receiver saw: header layouts of the accepted datagrams, items skipped and datagrams rejected
+  // by reason (nonzero reasons only)
+  nlohmann::json layouts = nlohmann::json::object(), skipped = nlohmann::json::object(),
+                 mvn_rejected = nlohmann::json::object();
+  for (std::size_t l = 0; l < mocap::kHeaderLayoutCount; ++l) {
+    layouts[mocap::to_string(static_cast<mocap::HeaderLayout>(l))] = mvn_counts.accepted_by_layout[l];
+  }
+  for (std::size_t r = 0; r < mocap::kSkippedItemCount; ++r) {
+    if (mvn_counts.items_skipped[r] > 0) {
+      skipped[mocap::to_string(static_cast<mocap::SkippedItem>(r))] = mvn_counts.items_skipped[r];
+    }
+  }
+  for (std::size_t r = 1; r < mocap::kDatagramStatusCount; ++r) {
+    if (mvn_counts.rejected[r] > 0) {
+      mvn_rejected[mocap::to_string(static_cast<mocap::DatagramStatus>(r))] = mvn_counts.rejected[r];
+    }
+  }
+  out["accepted_by_header_layout"] = layouts;
+  out["items_skipped"] = skipped;
+  out["rejected_by_reason"] = mvn_rejected;
+  if (first_frame_ns.load() >= 0) out["first_frame_s"] = since_start_s(first_frame_ns.load());
+  return out;
+}
+
 nlohmann::json OperatorNode::summary() const {
   const Impl& m = *impl_;
   nlohmann::json j;
@@ -835,20 +962,7 @@ nlohmann::json OperatorNode::summary() const {
                    {"rate_hz", m.config.rate_hz},
                    {"signals", m.schedule.names}};
   if (m.config.live) j["commands"]["waiting_for_first_frame_ticks"] = m.waiting_ticks;
-  nlohmann::json rejected = nlohmann::json::object();
-  std::uint64_t rejected_total = m.bad_layout;
-  for (std::size_t s = 1; s < net::kPacketStatusCount; ++s) {
-    rejected[net::to_string(static_cast<net::PacketStatus>(s))] = m.state_status[s];
-    rejected_total += m.state_status[s];
-  }
-  rejected["bad_layout"] = m.bad_layout;
-  j["states"] = {{"received", m.states_received},
-                 {"decoded", m.states_decoded.load()},
-                 {"rejected", rejected},
-                 {"rejected_total", rejected_total},
-                 {"before_sync", m.before_sync},
-                 {"played", m.states_played.load()},
-                 {"layout_values", m.layout.count()}};
+  j.update(m.states_json());
   j["datagrams"] = {{"truncated", m.truncated},
                     {"unknown", m.unknown},
                     {"unexpected_kind", m.unexpected},
@@ -857,91 +971,12 @@ nlohmann::json OperatorNode::summary() const {
                     {"sync_requests_sent", m.sync_requests_sent},
                     {"sync_responses_accepted", m.sync_responses},
                     {"sync_responses_rejected", m.sync_response_rejected}};
-  const net::JitterBufferStats& js = m.jitter.stats();
-  j["jitter_buffer"] = {{"length_s", m.config.jitter_buffer_s},
-                        {"base_delay_s", m.config.backward_delay_s},
-                        {"playout_delay_s", static_cast<double>(m.jitter.delay_ns()) * 1e-9},
-                        {"pushed", js.pushed},
-                        {"played", js.played},
-                        {"late", js.late},
-                        {"duplicates", js.duplicates},
-                        {"overflow", js.overflow},
-                        {"oversized", js.oversized},
-                        {"max_occupancy", js.max_occupancy},
-                        {"added_latency_mean_s", js.added_s.mean},
-                        {"added_latency_std_s", js.added_s.std()},
-                        {"added_trend", js.added_trend()},
-                        {"transit_mean_s", js.transit_s.mean},
-                        {"transit_std_s", js.transit_s.std()}};
-  const net::ClockMapping& cm = m.sync.mapping();
-  j["clock_sync"] = {{"valid", cm.valid},
-                     {"samples", m.sync.estimator().size()},
-                     {"offset_s", cm.offset_ns * 1e-9},
-                     {"drift_ppm", cm.drift * 1e6},
-                     {"rtt_min_s", static_cast<double>(m.sync.estimator().min_delay_ns()) * 1e-9},
-                     {"rtt_last_s", static_cast<double>(m.sync.estimator().last_delay_ns()) * 1e-9},
-                     {"residual_rms_s", m.sync.estimator().residual_rms_ns() * 1e-9},
-                     {"rejected", m.sync.rejected()}};
+  j.update(m.link_json());
   j["link_reports"] = {{"sent", m.link_reports_sent}, {"last_playout_delay_s", m.last_report.tau_b_s()}};
   j["video"] = {{"rtp_datagrams", m.rtp_datagrams}, {"rtp_bytes", m.rtp_bytes}, {"decoder", m.video != nullptr}};
-  nlohmann::json lat;
-  lat["capture_to_send"] = running_summary(m.capture_to_send_s);
-  lat["forward_transit"] = m.forward_transit.to_json();
-  lat["robot_command_receive_to_state"] = m.robot_command_to_state.to_json();
-  const char* stages[kRobotStages] = {"robot_compensator_start_rel_state", "robot_compensator_end_rel_state",
-                                      "robot_controller_end_rel_state", "robot_physics_end_rel_state"};
-  for (int k = 0; k < kRobotStages; ++k) lat[stages[k]] = m.robot_stage[static_cast<std::size_t>(k)].to_json();
-  lat["robot_tick_late"] = m.robot_tick_late.to_json();
-  lat["state_transit"] = m.transit.to_json();
-  lat["jitter_buffer_hold"] = m.hold.to_json();
-  lat["playout_late"] = m.playout_late.to_json();
-  lat["round_trip_command_to_playout"] = m.round_trip.to_json();
-  j["latency_s"] = lat;
-  nlohmann::json motions = nlohmann::json::array();
-  const double dt = 1.0 / m.config.rate_hz;
-  for (std::size_t i = 0; i < m.schedule.motions.size(); ++i) {
-    const ScheduleEntry& e = m.schedule.motions[i];
-    nlohmann::json mj = {{"index", i}, {"task", e.task}, {"id", e.id}, {"source", e.source}};
-    if (!m.config.live) {
-      mj["start_s"] = e.first_tick * dt;
-      mj["motion_start_s"] = e.motion_first_tick * dt;
-      mj["motion_end_s"] = e.motion_last_tick * dt;
-      mj["end_s"] = (e.last_tick + 1) * dt;
-    }
-    motions.push_back(mj);
-  }
-  j["schedule"] = {{"motions", motions}, {"ticks", m.schedule.n_ticks()}, {"duration_s", m.schedule.n_ticks() * dt}};
-  if (m.config.live) {
-    nlohmann::json live = {{"listen", m.mvn_endpoint.to_string()},
-                           {"frames", m.live_frames.load()},
-                           {"invalid_frames", m.live_invalid_frames},
-                           {"datagrams", m.mvn_counts.datagrams},
-                           {"datagrams_rejected", m.mvn_counts.rejected_total()},
-                           {"frames_dropped", m.mvn_counts.frames_dropped},
-                           {"parts_after_frame", m.mvn_counts.parts_after_frame}};
-    // what the MVN receiver saw: header layouts of the accepted datagrams, items skipped and datagrams rejected
-    // by reason (nonzero reasons only)
-    nlohmann::json layouts = nlohmann::json::object(), skipped = nlohmann::json::object(),
-                   mvn_rejected = nlohmann::json::object();
-    for (std::size_t l = 0; l < mocap::kHeaderLayoutCount; ++l) {
-      layouts[mocap::to_string(static_cast<mocap::HeaderLayout>(l))] = m.mvn_counts.accepted_by_layout[l];
-    }
-    for (std::size_t r = 0; r < mocap::kSkippedItemCount; ++r) {
-      if (m.mvn_counts.items_skipped[r] > 0) {
-        skipped[mocap::to_string(static_cast<mocap::SkippedItem>(r))] = m.mvn_counts.items_skipped[r];
-      }
-    }
-    for (std::size_t r = 1; r < mocap::kDatagramStatusCount; ++r) {
-      if (m.mvn_counts.rejected[r] > 0) {
-        mvn_rejected[mocap::to_string(static_cast<mocap::DatagramStatus>(r))] = m.mvn_counts.rejected[r];
-      }
-    }
-    live["accepted_by_header_layout"] = layouts;
-    live["items_skipped"] = skipped;
-    live["rejected_by_reason"] = mvn_rejected;
-    if (m.first_frame_ns.load() >= 0) live["first_frame_s"] = m.since_start_s(m.first_frame_ns.load());
-    j["live"] = live;
-  }
+  j["latency_s"] = m.latency_json();
+  j.update(m.schedule_json());
+  if (m.config.live) j["live"] = m.live_json();
   j["log_rows"] = m.log.n_rows();
   j["stopped_early"] = m.stopped;
   j["listen"] = m.socket.local_endpoint().to_string();
