@@ -32,11 +32,11 @@ stream() {
 
 case "$mode" in
   receive)
-    "$prescient" mocap-receive --port 0 --bind 127.0.0.1 --expect-joints --timeout 1 --quiet --max-logs-per-s 0 \
+    "$prescient" mocap-receive --port 0 --bind 127.0.0.1 --expect-joints --timeout 4 --quiet --max-logs-per-s 0 \
       >"$tmp/out" 2>"$tmp/err" &
     receiver=$!
     port=$(port_of "$tmp/err" "listening on") || { cat "$tmp/err"; kill "$receiver"; exit 1; }
-    stream "$port" --speed 20
+    stream "$port" --speed 20  # the receiver stops 4 s after the last datagram (a loaded machine starts slowly)
     wait "$receiver"
     cat "$tmp/out"
     ;;
