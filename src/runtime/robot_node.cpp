@@ -83,6 +83,16 @@ struct Published {
 
 }  // namespace
 
+wbc::TickConfig RobotNodeConfig::tick_config() const {
+  wbc::TickConfig t;
+  t.anticipate_balance = anticipate_balance;
+  t.engage_s = engage_s;
+  t.hold_after_s = hold_after_s;
+  t.return_after_s = return_after_s;
+  t.return_s = return_s;
+  return t;
+}
+
 nlohmann::json RobotReport::to_json() const {
   nlohmann::json j;
   j["ticks"] = ticks;
@@ -668,15 +678,7 @@ RobotReport RobotNode::run(const std::atomic<bool>& stop_requested, const std::f
   const RobotNodeConfig& cfg = s.config;
   // the robot: its model (the library's layout with the robot's limits) and one run's state, at home
   wbc::WholeBodyController controller(s.plant.model(), cfg.controller);
-  wbc::TickConfig tick_config;
-  tick_config.anticipate_balance = cfg.anticipate_balance;
-  tick_config.engage_s = cfg.engage_s;
-  tick_config.hold_after_s = cfg.hold_after_s;
-  tick_config.return_after_s = cfg.return_after_s;
-  tick_config.return_s = cfg.return_s;
-  s.plant.reset_home();
-  controller.reset(s.plant.data());
-  const wbc::RobotModel model(s.plant, controller, s.compensator.layout(), tick_config);
+  const wbc::RobotModel model(s.plant, controller, s.compensator.layout(), cfg.tick_config());
   wbc::RobotData data(model, s.plant, controller);
   wbc::TickOutput out = wbc::make_tick_output(model);
   const double dt = model.period_s();

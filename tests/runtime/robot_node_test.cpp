@@ -54,13 +54,7 @@ int replay_log_through_the_tick(const std::filesystem::path& log_path, const pro
                     ref_c = column("ref_" + first_signal), q_c = column(std::string("q_cmd_") + std::string(sim::kJointNames[0]));
   sim::Plant plant;
   wbc::WholeBodyController controller(plant.model(), cfg.controller);
-  wbc::TickConfig tc;
-  tc.anticipate_balance = cfg.anticipate_balance;
-  tc.engage_s = cfg.engage_s;
-  tc.hold_after_s = cfg.hold_after_s;
-  tc.return_after_s = cfg.return_after_s;
-  tc.return_s = cfg.return_s;
-  const wbc::RobotModel model(plant, controller, promp::signal_layout(library), tc);
+  const wbc::RobotModel model(plant, controller, promp::signal_layout(library), cfg.tick_config());
   wbc::RobotData data(model, plant, controller);
   wbc::TickOutput out = wbc::make_tick_output(model);
   Eigen::VectorXd desired(n), delayed(n);

@@ -35,6 +35,7 @@
 #include "prescient/sim/camera.hpp"
 #include "prescient/wbc/controller.hpp"
 #include "prescient/wbc/safety.hpp"
+#include "prescient/wbc/tick.hpp"
 
 namespace prescient::runtime {
 
@@ -66,6 +67,9 @@ struct RobotNodeConfig {
                                       // since_last_s, desired_*, delayed_*) at full precision, what it did (ref_*,
                                       // act_*, the joint commands q_cmd_*); written by a log thread, never the tick
   bool realtime_priority = true;      // try SCHED_FIFO for the control thread (ignored when not permitted)
+
+  // the robot tick's configuration (the balance choice and the supervisor's ramps above)
+  wbc::TickConfig tick_config() const;
 };
 
 struct RobotReport {
