@@ -225,13 +225,18 @@ TickOutput make_tick_output(const RobotModel& model) {
 void tick(const RobotModel& model, RobotData& d, const TickInput& in, TickOutput& out) {
   const core::SignalLayout& layout = model.layout();
   const int n = layout.size();
-  // reference: what the operator side wants now, the balance signals from the delayed command
-  d.desired = *in.desired;
-  if (in.delayed && !model.config().anticipate_balance)
-    for (int c = 0; c < n; ++c)
-      if (layout[c].balance) d.desired(c) = (*in.delayed)(c);
+  // reference: what the operator side wants now, the balance signals from the delayed command (inputs of the wrong
+  // size are no command: the supervisor holds)
+  const bool sized = in.desired && in.desired->size() == n && (!in.delayed || in.delayed->size() == n);
+  if (sized) {
+    d.desired = *in.desired;
+    if (in.delayed && !model.config().anticipate_balance)
+      for (int c = 0; c < n; ++c)
+        if (layout[c].balance) d.desired(c) = (*in.delayed)(c);
+  }
   // safety
-  out.safety = d.safety.step(in.now_s, in.commands_alive, in.since_last_command_s, d.desired, out.reference);
+  out.safety =
+      d.safety.step(in.now_s, sized && in.commands_alive, in.since_last_command_s, d.desired, out.reference);
   // mapping: no rate is fed forward. The live stream is a staircase (under 100 ms of jitter the newest command
   // advances by several samples at once, and 90 % of the delayed reference's ticks do not change), and its
   // one-tick differences drove the hands at several times their speed for a tick, then at none: the feet slid

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <string>
 #include <vector>
@@ -121,6 +122,39 @@ TEST(RobotTick, EngagesTakesTheBalanceSignalsFromTheDelayedCommandIsDeterministi
   const std::vector<sim::JointVector> second = play(model, plant, controller, 260);
   ASSERT_EQ(first.size(), second.size());
   for (std::size_t k = 0; k < first.size(); ++k) ASSERT_EQ(first[k], second[k]) << "tick " << k;
+}
+
+TEST(RobotTick, AnInputOfTheWrongSizeIsNoCommand) {
+  sim::Plant plant;
+  WholeBodyController controller(plant.model(), untimed());
+  const RobotModel model(plant, controller, retargeted_layout());
+  RobotData data(model, plant, controller);
+  TickOutput out = make_tick_output(model);
+  Eigen::VectorXd good = model.safety().safe, short_one = Eigen::VectorXd::Zero(3);
+  good(model.layout().right_hand()) += 0.05;
+  TickInput in;
+  in.commands_alive = true;
+  in.since_last_command_s = 0.0;
+  for (int k = 0; k < 200; ++k) {  // engaged and tracking
+    in.now_s = k * model.period_s();
+    in.desired = &good;
+    tick(model, data, in, out);
+  }
+  ASSERT_EQ(out.safety, SafetyState::kTracking);
+  const Eigen::VectorXd held = out.reference;
+  const std::array<const Eigen::VectorXd*, 2> bad_inputs = {nullptr, &short_one};
+  for (const Eigen::VectorXd* bad : bad_inputs) {
+    in.now_s += model.period_s();
+    in.desired = bad;
+    tick(model, data, in, out);
+    EXPECT_EQ(out.safety, SafetyState::kHolding);
+    EXPECT_EQ(out.reference, held);
+  }
+  in.desired = &good;
+  in.delayed = &short_one;
+  in.now_s += model.period_s();
+  tick(model, data, in, out);
+  EXPECT_EQ(out.safety, SafetyState::kHolding);
 }
 
 TEST(RobotTick, AnticipatedBalanceSignalsReachTheRobotSlewLimited) {

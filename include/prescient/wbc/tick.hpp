@@ -159,7 +159,8 @@ struct TickInput {
   double now_s = 0.0;                  // the tick's time (any clock, monotone)
   bool commands_alive = false;         // a command arrived within hold_after_s
   double since_last_command_s = 1e9;
-  const Eigen::VectorXd* desired = nullptr;  // (N) the reference wanted now (compensated, or the delayed command)
+  const Eigen::VectorXd* desired = nullptr;  // (N) the reference wanted now (compensated, or the delayed command);
+                                             // missing or of another size: no command (the supervisor holds)
   const Eigen::VectorXd* delayed = nullptr;  // (N) the newest command; nullptr: desired
   std::int64_t (*clock_ns)() = nullptr;      // when given, the tick stamps its stages with it (the robot process's
                                              // per-stage latency); the tick's result does not depend on it
