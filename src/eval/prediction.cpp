@@ -59,9 +59,13 @@ void evaluate_motion(const promp::TaskLibrary& library, const core::Motion& moti
   const core::Trajectory& traj = motion.trajectory;
   const int k_true = library.find(motion.task);
   if (k_true < 0) throw core::InputError(traj.source, "its task '" + motion.task + "' is not in the training set");
+  const int n = traj.n_samples();
+  // one sample to observe and at least one to predict (with one, no sample is left to observe: task -1)
+  if (n < 2)
+    throw core::InputError(traj.source, fmt::format("a test recording needs at least 2 samples (one observed, one "
+                                                    "predicted), this one has {}", n));
   const Eigen::VectorXd t_rel = traj.time_s.array() - traj.time_s(0);
   const double duration = traj.duration_s();
-  const int n = traj.n_samples();
   MotionOutcome outcome{motion.task, motion.id, "", 1.0, duration};
   // the recognition window starts at the motion's onset (S17: "the recognition starts whenever a motion is
   // detected"), as the compensator does; a recording whose hands never pass the onset speed starts at 0

@@ -213,6 +213,21 @@ TEST(Prediction, RejectsTooFewMotionsAndUnknownTasks) {
   EXPECT_THROW(evaluate_prediction(train, {other}, PredictionOptions{}), core::InputError);
 }
 
+// issue 19: a one-row test recording left nothing to observe (an index of -1 into the tasks, std::bad_alloc)
+TEST(Prediction, RefusesAOneSampleTestRecordingNamingIt) {
+  const std::vector<core::Motion> motions = io::load_dataset(data_dir());
+  const std::vector<core::Motion> train(motions.begin(), motions.begin() + 6);
+  core::Motion one = motions[6];
+  one.trajectory = core::slice(one.trajectory, 0, 1);
+  try {
+    (void)evaluate_prediction(train, {one}, PredictionOptions{});
+    FAIL() << "a one-sample test recording was evaluated";
+  } catch (const core::InputError& e) {
+    EXPECT_EQ(e.file(), one.trajectory.source);
+    EXPECT_NE(std::string(e.what()).find("at least 2 samples"), std::string::npos) << e.what();
+  }
+}
+
 TEST(Prediction, ExplicitSplitPredictsTheHeldOutMotion) {
   const std::vector<core::Motion> motions = io::load_dataset(data_dir());
   const std::vector<core::Motion> train(motions.begin(), motions.begin() + 6);
