@@ -200,8 +200,11 @@ Trajectory resample_uniform(const Trajectory& trajectory, double rate_hz) {
   const double steps = trajectory.duration_s() * rate_hz;
   // a last grid point within rounding of the last time stamp counts as inside
   const double count = std::floor(steps + 1e-9 * std::max(1.0, steps)) + 1.0;
-  if (count > 1e9) {
-    throw InputError(trajectory.source, "resample_uniform: " + shortest(count) + " samples is too many");
+  // no file holds more (the readers refuse a longer span and a higher rate): the grid is sized by checked input
+  constexpr double kMaxSamples = kMaxMotionDurationS * kMaxRateHz + 1.0;
+  if (count > kMaxSamples) {
+    throw InputError(trajectory.source, "resample_uniform: " + shortest(count) + " samples is too many (more than " +
+                                            shortest(kMaxMotionDurationS) + " s at " + shortest(kMaxRateHz) + " Hz)");
   }
   const auto n = static_cast<Eigen::Index>(count);
   Eigen::VectorXd grid(n);

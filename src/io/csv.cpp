@@ -190,7 +190,68 @@ void check_writable(const std::string& source, std::string_view text, const char
   }
 }
 
+// true when text is well-formed UTF-8 (no stray continuation byte, truncated or overlong sequence, surrogate or
+// code point above U+10FFFF): what a model file's JSON can hold
+bool is_utf8(std::string_view text) {
+  std::size_t i = 0;
+  while (i < text.size()) {
+    const auto c = static_cast<unsigned char>(text[i]);
+    int extra = 0;
+    char32_t code = 0;
+    if (c < 0x80) {
+      ++i;
+      continue;
+    } else if ((c & 0xE0) == 0xC0) {
+      extra = 1, code = c & 0x1Fu;
+    } else if ((c & 0xF0) == 0xE0) {
+      extra = 2, code = c & 0x0Fu;
+    } else if ((c & 0xF8) == 0xF0) {
+      extra = 3, code = c & 0x07u;
+    } else {
+      return false;
+    }
+    if (i + static_cast<std::size_t>(extra) >= text.size()) {
+      return false;
+    }
+    for (int k = 1; k <= extra; ++k) {
+      const auto next = static_cast<unsigned char>(text[i + static_cast<std::size_t>(k)]);
+      if ((next & 0xC0) != 0x80) {
+        return false;
+      }
+      code = (code << 6) | (next & 0x3Fu);
+    }
+    constexpr char32_t kSmallest[] = {0, 0x80, 0x800, 0x10000};
+    if (code < kSmallest[extra] || code > 0x10FFFF || (code >= 0xD800 && code <= 0xDFFF)) {
+      return false;
+    }
+    i += static_cast<std::size_t>(extra) + 1;
+  }
+  return true;
+}
+
 }  // namespace
+
+void check_rate_hz(const std::string& source, double rate_hz) {
+  if (!(rate_hz >= core::kMinRateHz && rate_hz <= core::kMaxRateHz)) {
+    throw InputError(source, fmt::format("sampling rate must be within [{}, {}] Hz, got {}", core::kMinRateHz,
+                                         core::kMaxRateHz, rate_hz));
+  }
+}
+
+Eigen::VectorXd uniform_time_stamps(const std::string& file, Eigen::Index n, double rate_hz, int first_line) {
+  check_rate_hz(file, rate_hz);
+  Eigen::VectorXd time_s(n);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    time_s(i) = static_cast<double>(i) / rate_hz;
+    if (time_s(i) > core::kMaxMotionDurationS) {
+      throw InputError(file, static_cast<int>(i) + first_line, 1,
+                       fmt::format("row {} at {} Hz is {} s after the first, more than a motion's {} s (too many "
+                                   "rows, or the wrong rate)",
+                                   i + 1, rate_hz, time_s(i), core::kMaxMotionDurationS));
+    }
+  }
+  return time_s;
+}
 
 // reads a table of finite numbers with file:line:column errors
 NumericTable read_numeric_table(const std::filesystem::path& path, bool has_header, int expected_columns,
@@ -305,6 +366,9 @@ Trajectory read_csv(const std::filesystem::path& path) {
   trajectory.source = file;
   std::unordered_set<std::string> seen{"time"};
   for (std::size_t c = 1; c < table.header.size(); ++c) {
+    if (!is_utf8(table.header[c])) {
+      throw InputError(file, 1, static_cast<int>(c) + 1, "column name is not valid UTF-8");
+    }
     auto [name, unit] = split_unit(table.header[c], file, 1, static_cast<int>(c) + 1);
     if (!seen.insert(name).second) {
       throw InputError(file, 1, static_cast<int>(c) + 1, "duplicate column name " + quote(name));
@@ -323,6 +387,13 @@ Trajectory read_csv(const std::filesystem::path& path) {
     if (current < previous) {
       throw InputError(file, static_cast<int>(r) + 2, 1,
                        fmt::format("time {} goes back from {} (time must be strictly increasing)", current, previous));
+    }
+    if (current - trajectory.time_s(0) > core::kMaxMotionDurationS) {
+      throw InputError(file, static_cast<int>(r) + 2, 1,
+                       fmt::format("time {} is {} s after the first time stamp {}, more than a motion's {} s (a "
+                                   "wrong time stamp, a gap, or a unit other than seconds)",
+                                   current, current - trajectory.time_s(0), trajectory.time_s(0),
+                                   core::kMaxMotionDurationS));
     }
   }
   trajectory.values = table.values.rightCols(table.values.cols() - 1);

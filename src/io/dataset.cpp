@@ -156,9 +156,7 @@ double rate_for(const fs::path& folder, const LoadOptions& options, double defau
   if (options.rate_hz == 0.0) {
     return default_hz;
   }
-  if (!std::isfinite(options.rate_hz) || options.rate_hz < 0.0) {
-    throw InputError(folder.string(), fmt::format("sampling rate must be finite and > 0 Hz, got {}", options.rate_hz));
-  }
+  check_rate_hz(folder.string(), options.rate_hz);
   return options.rate_hz;
 }
 
@@ -174,23 +172,28 @@ void require_folder(const fs::path& folder) {
   }
 }
 
-// Xsens layout: the hand and waist positions of every pN.csv (N.csv joint angles are not used)
-std::vector<Motion> load_xsens(const fs::path& folder, const std::string& task, double rate_hz) {
-  const std::vector<Recording> recordings = numbered_files(csv_files(folder), "p");
-  if (recordings.empty()) {
-    throw InputError(folder.string(), "no pN.csv recordings (Xsens layout)");
-  }
+// the prediction signals of one Xsens pN.csv: the hand and waist positions
+Trajectory xsens_recording(const fs::path& path, double rate_hz) {
   static const std::vector<std::string> segment_columns = {"RightHand_x", "RightHand_y", "RightHand_z",
                                                            "LeftHand_x",  "LeftHand_y",  "LeftHand_z",
                                                            "Pelvis_z"};
   static const std::vector<std::string> signal_names = {"right_hand_x", "right_hand_y", "right_hand_z",
                                                         "left_hand_x",  "left_hand_y",  "left_hand_z",
                                                         "waist_z"};
+  Trajectory trajectory = select(read_xsens_segments(path, rate_hz), segment_columns);
+  trajectory.names = signal_names;
+  return trajectory;
+}
+
+// Xsens layout: the hand and waist positions of every pN.csv (N.csv joint angles are not used)
+std::vector<Motion> load_xsens(const fs::path& folder, const std::string& task, double rate_hz) {
+  const std::vector<Recording> recordings = numbered_files(csv_files(folder), "p");
+  if (recordings.empty()) {
+    throw InputError(folder.string(), "no pN.csv recordings (Xsens layout)");
+  }
   std::vector<Motion> motions;
   for (const Recording& recording : recordings) {
-    Trajectory trajectory = select(read_xsens_segments(recording.path, rate_hz), segment_columns);
-    trajectory.names = signal_names;
-    motions.push_back({task, recording.id, std::move(trajectory)});
+    motions.push_back({task, recording.id, xsens_recording(recording.path, rate_hz)});
   }
   return motions;
 }
@@ -206,7 +209,39 @@ fs::path companion(const fs::path& folder, const Recording& pose, const std::str
   return path;
 }
 
-// paper layout: pN.csv (waist z, hands), cN.csv (centre of mass), N.csv (32 joints [rad]) of one recording
+// one recording of the paper layout: pN.csv (waist z, hands), cN.csv (centre of mass), N.csv (32 joints [rad])
+Trajectory paper_recording(const fs::path& folder, const Recording& pose, double rate_hz) {
+  std::vector<std::string> names = {"waist_z",     "right_hand_x", "right_hand_y", "right_hand_z", "left_hand_x",
+                                    "left_hand_y", "left_hand_z",  "com_x",        "com_y",        "com_z"};
+  std::vector<std::string> units(names.size(), "m");
+  for (const std::string& joint : paper_joint_names()) {
+    names.push_back(joint);
+    units.emplace_back("rad");
+  }
+  const fs::path joints_path = companion(folder, pose, pose.id + ".csv");
+  const fs::path com_path = companion(folder, pose, "c" + pose.id + ".csv");
+  const NumericTable pose_table = read_numeric_table(pose.path, false, kPaperPoseColumns, Delimiter::kAuto);
+  const NumericTable joint_table = read_numeric_table(joints_path, false, kPaperJointColumns, Delimiter::kAuto);
+  const NumericTable com_table = read_numeric_table(com_path, false, kPaperComColumns, Delimiter::kAuto);
+  const Eigen::Index n = pose_table.values.rows();
+  if (joint_table.values.rows() != n || com_table.values.rows() != n) {
+    throw InputError(pose.path.string(),
+                     "the files of recording " + pose.id + " have different row counts: " +
+                         pose.path.filename().string() + " " + std::to_string(n) + ", " +
+                         joints_path.filename().string() + " " + std::to_string(joint_table.values.rows()) + ", " +
+                         com_path.filename().string() + " " + std::to_string(com_table.values.rows()));
+  }
+  Trajectory trajectory;
+  trajectory.source = pose.path.string();
+  trajectory.names = std::move(names);
+  trajectory.units = std::move(units);
+  trajectory.time_s = uniform_time_stamps(pose.path.string(), n, rate_hz);
+  trajectory.values.resize(n, static_cast<Eigen::Index>(trajectory.names.size()));
+  trajectory.values << pose_table.values, com_table.values, joint_table.values;
+  return trajectory;
+}
+
+// paper layout: every recording of a folder
 std::vector<Motion> load_paper(const fs::path& folder, const std::string& task, double rate_hz) {
   const std::vector<fs::path> files = csv_files(folder);
   const std::vector<Recording> poses = numbered_files(files, "p");
@@ -223,39 +258,9 @@ std::vector<Motion> load_paper(const fs::path& folder, const std::string& task, 
       }
     }
   }
-  std::vector<std::string> names = {"waist_z",     "right_hand_x", "right_hand_y", "right_hand_z", "left_hand_x",
-                                    "left_hand_y", "left_hand_z",  "com_x",        "com_y",        "com_z"};
-  std::vector<std::string> units(names.size(), "m");
-  for (const std::string& joint : paper_joint_names()) {
-    names.push_back(joint);
-    units.emplace_back("rad");
-  }
   std::vector<Motion> motions;
   for (const Recording& pose : poses) {
-    const fs::path joints_path = companion(folder, pose, pose.id + ".csv");
-    const fs::path com_path = companion(folder, pose, "c" + pose.id + ".csv");
-    const NumericTable pose_table = read_numeric_table(pose.path, false, kPaperPoseColumns, Delimiter::kAuto);
-    const NumericTable joint_table = read_numeric_table(joints_path, false, kPaperJointColumns, Delimiter::kAuto);
-    const NumericTable com_table = read_numeric_table(com_path, false, kPaperComColumns, Delimiter::kAuto);
-    const Eigen::Index n = pose_table.values.rows();
-    if (joint_table.values.rows() != n || com_table.values.rows() != n) {
-      throw InputError(pose.path.string(),
-                       "the files of recording " + pose.id + " have different row counts: " +
-                           pose.path.filename().string() + " " + std::to_string(n) + ", " +
-                           joints_path.filename().string() + " " + std::to_string(joint_table.values.rows()) + ", " +
-                           com_path.filename().string() + " " + std::to_string(com_table.values.rows()));
-    }
-    Trajectory trajectory;
-    trajectory.source = pose.path.string();
-    trajectory.names = names;
-    trajectory.units = units;
-    trajectory.time_s.resize(n);
-    for (Eigen::Index i = 0; i < n; ++i) {
-      trajectory.time_s(i) = static_cast<double>(i) / rate_hz;
-    }
-    trajectory.values.resize(n, static_cast<Eigen::Index>(names.size()));
-    trajectory.values << pose_table.values, com_table.values, joint_table.values;
-    motions.push_back({task, pose.id, std::move(trajectory)});
+    motions.push_back({task, pose.id, paper_recording(folder, pose, rate_hz)});
   }
   return motions;
 }
@@ -420,6 +425,45 @@ std::vector<Motion> load_task_folder(const fs::path& folder, const LoadOptions& 
       break;
   }
   throw InputError(folder.string(), "unknown dataset format");
+}
+
+// one recording file, its siblings unread (but a paper pN.csv's N.csv and cN.csv)
+Trajectory load_recording(const fs::path& path, const LoadOptions& options) {
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec)) {
+    throw InputError(path.string(), "no such file");
+  }
+  const fs::path folder = path.has_parent_path() ? path.parent_path() : fs::path(".");
+  const std::string line = first_line(path);
+  DatasetFormat format = options.format;
+  if (format == DatasetFormat::kAuto) {
+    const int n_cells = count_cells(line);
+    format = starts_with_time(line)                ? DatasetFormat::kCsv
+             : n_cells == kXsensSegmentColumns ? DatasetFormat::kXsens
+             : n_cells == kPaperPoseColumns    ? DatasetFormat::kPaper
+                                               : DatasetFormat::kAuto;
+    if (format == DatasetFormat::kAuto) {
+      throw InputError(path.string(), 1, 0,
+                       "not a recording of a known layout: " + std::to_string(n_cells) +
+                           " columns, neither a 'time,...' CSV, Xsens segments (161) nor a paper pN.csv (7)");
+    }
+  }
+  switch (format) {
+    case DatasetFormat::kCsv:
+      return read_csv(path);
+    case DatasetFormat::kXsens:
+      return xsens_recording(path, rate_for(folder, options, kXsensDefaultRateHz));
+    case DatasetFormat::kPaper: {
+      const std::optional<std::string> id = numbered_id(path, "p");
+      if (!id) {
+        throw InputError(path.string(), "a recording of the paper layout is named pN.csv");
+      }
+      return paper_recording(folder, Recording{*id, path}, rate_for(folder, options, kPaperDefaultRateHz));
+    }
+    case DatasetFormat::kAuto:
+      break;
+  }
+  throw InputError(path.string(), "unknown dataset format");
 }
 
 // loads a task folder, a folder of task folders or an index file; motions sorted by task name

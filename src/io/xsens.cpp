@@ -15,34 +15,14 @@ using core::InputError;
 using core::Motion;
 using core::Trajectory;
 
-namespace {
-
-// throws InputError naming the file unless the sampling rate is finite and positive
-void check_rate(const std::filesystem::path& path, double rate_hz) {
-  if (!std::isfinite(rate_hz) || rate_hz <= 0.0) {
-    throw InputError(path.string(), fmt::format("sampling rate must be finite and > 0 Hz, got {}", rate_hz));
-  }
-}
-
-// time stamps i / rate_hz of n samples
-Eigen::VectorXd uniform_time(Eigen::Index n, double rate_hz) {
-  Eigen::VectorXd time_s(n);
-  for (Eigen::Index i = 0; i < n; ++i) {
-    time_s(i) = static_cast<double>(i) / rate_hz;
-  }
-  return time_s;
-}
-
-}  // namespace
-
 // reads pN.csv: 23 segments x (position xyz [m], orientation scaled by 180/pi) into positions and unit quaternions
 Trajectory read_xsens_segments(const std::filesystem::path& path, double rate_hz) {
-  check_rate(path, rate_hz);
+  check_rate_hz(path.string(), rate_hz);
   const NumericTable table = read_numeric_table(path, false, kXsensSegmentColumns, Delimiter::kComma);
   Trajectory trajectory;
   trajectory.source = path.string();
   trajectory.values = table.values;
-  trajectory.time_s = uniform_time(table.values.rows(), rate_hz);
+  trajectory.time_s = uniform_time_stamps(path.string(), table.values.rows(), rate_hz);
   trajectory.names.reserve(kXsensSegmentColumns);
   trajectory.units.reserve(kXsensSegmentColumns);
   for (const std::string_view segment : kXsensSegments) {
@@ -77,12 +57,12 @@ Trajectory read_xsens_segments(const std::filesystem::path& path, double rate_hz
 
 // reads N.csv: 22 joints x 3 angles [deg]
 Trajectory read_xsens_joints(const std::filesystem::path& path, double rate_hz) {
-  check_rate(path, rate_hz);
+  check_rate_hz(path.string(), rate_hz);
   const NumericTable table = read_numeric_table(path, false, kXsensJointColumns, Delimiter::kComma);
   Trajectory trajectory;
   trajectory.source = path.string();
   trajectory.values = table.values;
-  trajectory.time_s = uniform_time(table.values.rows(), rate_hz);
+  trajectory.time_s = uniform_time_stamps(path.string(), table.values.rows(), rate_hz);
   trajectory.names.reserve(kXsensJointColumns);
   trajectory.units.reserve(kXsensJointColumns);
   for (const std::string_view joint : kXsensJoints) {

@@ -204,5 +204,13 @@ TEST(Trajectory, ResampleUniformRejectsBadRate) {
   }
 }
 
+// issue 19: a reference of 1e5 s at 100 Hz (1e7 samples) was resampled; the grid is bounded by an hour at 10 kHz
+TEST(Trajectory, ResampleUniformRefusesAGridLongerThanAnHourAtTheHighestRate) {
+  Trajectory t = make_trajectory();
+  t.time_s(t.n_samples() - 1) = t.time_s(0) + 1e5;
+  EXPECT_TRUE(throws_input_error([&] { (void)resample_uniform(t, 1000.0); }, "made.csv", 0, 0));
+  EXPECT_EQ(resample_uniform(t, 0.1).n_samples(), 10001);
+}
+
 }  // namespace
 }  // namespace prescient::core

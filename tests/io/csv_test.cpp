@@ -136,6 +136,14 @@ TEST(ReadCsv, ReadsNamesUnitsTimeAndValues) {
   EXPECT_NO_THROW(t.validate());
 }
 
+TEST(ReadCsv, AnHourAndUtf8NamesAreRead) {
+  TempFolder temp;
+  const fs::path path = temp.write("t.csv", "time,h\xC3\xA4nd_x[m],\xE2\x82\xAC\n5,1,2\n3605,2,3\n");
+  const Trajectory t = read_csv(path);
+  EXPECT_EQ(t.names[0], "h\xC3\xA4nd_x");
+  EXPECT_EQ(t.duration_s(), 3600.0);
+}
+
 TEST(ReadCsv, MissingFileNamesTheFile) {
   TempFolder temp;
   const fs::path path = temp.path() / "absent.csv";
@@ -202,7 +210,16 @@ INSTANTIATE_TEST_SUITE_P(
         BadCsv{"HeaderWithDuplicateName", "time,x,y,x[m]\n0,1,2,3\n", 1, 4},
         BadCsv{"HeaderWithSignalNamedTime", "time,time\n0,1\n", 1, 2},
         BadCsv{"FirstColumnNotTime", "t,x\n0,1\n", 1, 1},
-        BadCsv{"NoHeader", "0,1\n1,2\n", 1, 1}),
+        BadCsv{"NoHeader", "0,1\n1,2\n", 1, 1},
+        // issue 19: a motion spans at most an hour (one stamp of 1e300 was read; a gap of 1e5 s made sim allocate
+        // until it died)
+        BadCsv{"OneTimeStampOf1e300", "time,x\n0,1\n0.01,2\n1e300,3\n", 4, 1},
+        BadCsv{"GapOf1e5Seconds", "time,x\n0,1\n0.01,2\n100000.01,3\n100000.02,4\n", 4, 1},
+        BadCsv{"JustOverAnHour", "time,x\n-1,1\n3598.5,2\n3599.001,3\n", 4, 1},
+        // issue 19: a name that is not UTF-8 reached the model's JSON writer (a raw json exception)
+        BadCsv{"NonUtf8ColumnName", "time,x,y\xff\n0,1,2\n", 1, 3},
+        BadCsv{"OverlongUtf8ColumnName", "time,\xC0\xAFx\n0,1\n", 1, 2},
+        BadCsv{"TruncatedUtf8ColumnName", "time,x\xE2\x82\n0,1\n", 1, 2}),
     [](const ::testing::TestParamInfo<BadCsv>& param) { return std::string(param.param.name); });
 
 // ---- write_csv

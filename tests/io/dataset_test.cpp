@@ -188,6 +188,53 @@ TEST(RealData, RateAndTaskOptionsApply) {
   EXPECT_TRUE(throws_input_error([&] { (void)load_task_folder(kPutasideBox, options); }, kPutasideBox, 0, 0));
 }
 
+// issue 19: --rate-hz 1e-300 was accepted (three samples 1e300 s apart)
+TEST(RealData, RatesOutsideOneHertzToTenKilohertzAreRefused) {
+  LoadOptions options;
+  for (const double rate : {1e-300, 0.5, 10001.0}) {
+    options.rate_hz = rate;
+    EXPECT_TRUE(throws_input_error([&] { (void)load_task_folder(kPutasideBox, options); }, kPutasideBox, 0, 0))
+        << rate;
+  }
+  options.rate_hz = 1.0;
+  EXPECT_NO_THROW((void)load_task_folder(kPutasideBox, options));  // 240 rows at 1 Hz: four minutes
+}
+
+// issue 19: a headerless recording longer than an hour at its rate is refused at the row past the hour
+TEST(PaperLayout, RowsPastAnHourAtTheRateAreRefusedAtTheirLine) {
+  TempFolder temp;
+  write_paper_recording(temp, "long", "1", 3602);
+  LoadOptions options;
+  options.rate_hz = 1.0;
+  EXPECT_TRUE(throws_input_error([&] { (void)load_task_folder(temp.path() / "long", options); },
+                                 temp.path() / "long" / "p1.csv", 3602, 1));
+  options.rate_hz = 2.0;
+  EXPECT_EQ(load_task_folder(temp.path() / "long", options).front().trajectory.n_samples(), 3602);
+}
+
+// issue 19: predict read every sibling of its input and failed on a bad one
+TEST(LoadRecording, ReadsTheFileAloneAsItsFolderWould) {
+  TempFolder temp;
+  const fs::path folder = copy_real_data(temp.path() / "box");
+  temp.write("box/p3.csv", replace_cell(read_file(folder / "p3.csv"), 4, 1, "garbage"));
+  const std::vector<Motion> motions = load_task_folder(kPutasideBox);
+  const Trajectory one = load_recording(folder / "p2.csv");
+  EXPECT_EQ(one.names, motions[1].trajectory.names);
+  EXPECT_EQ(one.values, motions[1].trajectory.values);
+  EXPECT_EQ(one.time_s, motions[1].trajectory.time_s);
+  EXPECT_TRUE(throws_input_error([&] { (void)load_recording(folder / "p3.csv"); }, folder / "p3.csv", 5, 2));
+  EXPECT_TRUE(throws_input_error([&] { (void)load_recording(folder / "absent.csv"); }, folder / "absent.csv", 0, 0));
+  // a paper recording with its companions, a plain CSV, an unknown layout
+  write_paper_recording(temp, "paper", "4", 6);
+  temp.write("paper/p5.csv", numbers(3, 7, 1.0));  // no 5.csv, c5.csv: not needed for p4
+  EXPECT_EQ(load_recording(temp.path() / "paper" / "p4.csv").n_signals(), 42);
+  const fs::path plain = temp.write("plain/a.csv", "time,x\n0,1\n1,2\n");
+  temp.write("plain/b.csv", "time,x\n0,nan\n");
+  EXPECT_EQ(load_recording(plain).n_samples(), 2);
+  const fs::path odd = temp.write("odd.csv", "1,2,3\n");
+  EXPECT_TRUE(throws_input_error([&] { (void)load_recording(odd); }, odd, 1, 0));
+}
+
 TEST(RealData, CsvRoundTripOfEveryRecordingIsExact) {
   TempFolder temp;
   for (const Motion& m : load_task_folder(kPutasideBox)) {

@@ -8,6 +8,16 @@
 
 namespace prescient::core {
 
+// the longest motion a file may hold, first to last time stamp [s]. A teleoperated motion (the paper's are 2-10 s)
+// or a whole session of them lasts minutes; an hour is far above any of them and keeps every buffer sized by a
+// motion's duration small: at the highest rate below, 3.6e7 samples, and a reference resampled at a robot's 100 Hz
+// 3.6e5 samples. A longer span is a wrong time stamp (1e300, a gap of 1e5 s) or a wrong unit (ms read as s).
+inline constexpr double kMaxMotionDurationS = 3600.0;
+// the sampling rates a recording or an option may declare [Hz]: 1 Hz to 10 kHz (motion capture 60-240 Hz, a
+// robot's control loop 100-1000 Hz); at 1e-300 Hz three samples span 1e300 s
+inline constexpr double kMinRateHz = 1.0;
+inline constexpr double kMaxRateHz = 10000.0;
+
 // a trajectory: row i holds the sample taken at time_s(i) of every named signal
 struct Trajectory {
   std::string source;              // where it came from (a file path), for error messages and reports
@@ -25,7 +35,8 @@ struct Trajectory {
   // column index of a signal; throws InputError naming the source when absent
   int index(std::string_view name) const;
 
-  // checks sizes agree, time strictly increasing and every value finite; throws InputError otherwise
+  // checks sizes agree, time strictly increasing and every value finite; throws InputError otherwise (not the
+  // span: a recording written by a long session may be longer than a motion; the readers check it)
   void validate() const;
 };
 

@@ -44,8 +44,16 @@ struct TextRow {
 std::vector<TextRow> read_text_rows(const std::filesystem::path& path);
 
 // reads "time,<name>,..." (a name may carry its unit as "name[unit]"; the first column may be "time" or
-// "time[s]"); names must be unique and time strictly increasing
+// "time[s]"); names must be unique valid UTF-8, time strictly increasing and spanning at most
+// core::kMaxMotionDurationS (the first stamp past it is refused at its line, column 1)
 core::Trajectory read_csv(const std::filesystem::path& path);
+
+// throws core::InputError naming `source` unless rate_hz is within [core::kMinRateHz, core::kMaxRateHz]
+void check_rate_hz(const std::string& source, double rate_hz);
+
+// the time stamps i / rate_hz of the n rows of a headerless file whose row 0 is line first_line; throws
+// core::InputError at the line of the first row past core::kMaxMotionDurationS
+Eigen::VectorXd uniform_time_stamps(const std::string& file, Eigen::Index n, double rate_hz, int first_line = 1);
 
 // writes "time,<name>[unit],..." with full double precision; writes to a temporary file then renames it, so a
 // failure never leaves a half-written file

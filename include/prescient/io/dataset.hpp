@@ -33,6 +33,10 @@ struct LoadOptions {
 // line, column) on the first malformed file; nothing partial is returned.
 std::vector<core::Motion> load_task_folder(const std::filesystem::path& folder, const LoadOptions& options = {});
 
+// one recording file: a 'time,...' CSV, an Xsens pN.csv or a paper pN.csv (with its N.csv and cN.csv); the prediction
+// signals of load_task_folder, the other files of its folder unread. Throws core::InputError naming the file.
+core::Trajectory load_recording(const std::filesystem::path& path, const LoadOptions& options = {});
+
 // loads a dataset: either a task folder itself (it holds .csv files), or a folder whose subfolders are task folders
 // (subfolders without .csv files and hidden ones are skipped), or an index file (a folder's "index.csv", or any file
 // given directly) with rows "task,path", an optional "task,path" header and paths relative to the index. Motions of
