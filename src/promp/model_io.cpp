@@ -1,6 +1,7 @@
 // promp/model_io.cpp: reading and writing the versioned task-library model file.
 #include "prescient/promp/model_io.hpp"
 
+#include <cmath>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -12,6 +13,12 @@ namespace prescient::promp {
 namespace {
 
 using nlohmann::json;
+
+// the most demonstrations a task is learned from (the paper's: 7 to 50)
+constexpr int kMaxDemos = 1'000'000;
+// the speed factors a model may hold: a demonstration 100 times faster or slower than the mean
+constexpr double kMinAlpha = 0.01;
+constexpr double kMaxAlpha = 100.0;
 
 json vector_json(const Eigen::VectorXd& v) { return std::vector<double>(v.data(), v.data() + v.size()); }
 
@@ -44,6 +51,14 @@ struct Reader {
     const double d = v.get<double>();
     if (!std::isfinite(d)) fail(join(where, key), "not finite");
     return d;
+  }
+  // an integer within [lo, hi]: a dimension or a count, checked before anything is sized by it
+  int integer(const json& j, const char* key, const std::string& where, int lo, int hi) const {
+    const double d = number(j, key, where);
+    if (d != std::floor(d)) fail(join(where, key), "not an integer: " + json(d).dump());
+    if (!(d >= lo && d <= hi))
+      fail(join(where, key), json(d).dump() + " is outside [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+    return static_cast<int>(d);
   }
   std::string string(const json& j, const char* key, const std::string& where) const {
     const json& v = field(j, key, where);
@@ -146,10 +161,9 @@ TaskLibrary from_json(const std::string& text, const std::string& source) {
   if (version < 1) throw core::InputError(source, "unknown model file version");
   TaskLibrary library;
   const json& basis = in.field(root, "basis", "");
-  library.options.basis.n_basis = static_cast<int>(in.number(basis, "n_basis", "basis"));
+  library.options.basis.n_basis = in.integer(basis, "n_basis", "basis", 2, kMaxBasis);
   library.options.basis.width = in.number(basis, "width", "basis");
-  if (library.options.basis.n_basis < 2 || library.options.basis.n_basis > kMaxBasis || library.options.basis.width <= 0)
-    in.fail("basis", "n_basis must be in [2, 128] and width > 0");
+  if (!(library.options.basis.width > 0)) in.fail("basis.width", "must be > 0");
   // a model from before the displacement rule: its onset delays were learned with the speed rule
   library.options.onset_displacement = 0.0;
   if (root.contains("train_options")) {
@@ -176,20 +190,32 @@ TaskLibrary from_json(const std::string& text, const std::string& source) {
     TaskModel task;
     task.name = in.string(tj, "name", where);
     task.mean_duration_s = in.number(tj, "mean_duration_s", where);
-    if (!(task.mean_duration_s > 0)) in.fail(where + ".mean_duration_s", "must be > 0");
-    task.n_demos = static_cast<int>(in.number(tj, "n_demos", where));
+    if (!(task.mean_duration_s > 0 && task.mean_duration_s <= core::kMaxMotionDurationS))
+      in.fail(where + ".mean_duration_s", "must be within (0, " + json(core::kMaxMotionDurationS).dump() + "] s");
+    for (std::size_t other = 0; other < library.tasks.size(); ++other)
+      if (library.tasks[other].name == task.name)
+        in.fail(where + ".name", "'" + task.name + "' is also tasks[" + std::to_string(other) + "]'s");
+    task.n_demos = in.integer(tj, "n_demos", where, 1, kMaxDemos);
     if (tj.contains("onset_delay_s")) task.onset_delay_s = in.number(tj, "onset_delay_s", where);
     const json& alphas = in.field(tj, "alphas", where);
     if (!alphas.is_array() || alphas.empty()) in.fail(where + ".alphas", "expected a non-empty array");
     task.alphas.resize(alphas.size());
     Eigen::Map<Eigen::VectorXd>(task.alphas.data(), static_cast<Eigen::Index>(alphas.size())) =
         in.vector(tj, "alphas", where, static_cast<Eigen::Index>(alphas.size()));
+    // a speed factor T / T_i: a demonstration neither instantaneous nor standing still
+    for (std::size_t i = 0; i < task.alphas.size(); ++i)
+      if (!(task.alphas[i] >= kMinAlpha && task.alphas[i] <= kMaxAlpha))
+        in.fail(where + ".alphas", "element " + std::to_string(i) + " is " + json(task.alphas[i]).dump() +
+                                       ", outside [" + json(kMinAlpha).dump() + ", " + json(kMaxAlpha).dump() + "]");
     const json& signals = in.field(tj, "signals", where);
     if (!signals.is_array() || signals.empty()) in.fail(where + ".signals", "expected a non-empty array");
     for (std::size_t si = 0; si < signals.size(); ++si) {
       const std::string sw = where + ".signals[" + std::to_string(si) + "]";
       const json& sj = signals[si];
       task.signals.push_back(in.string(sj, "name", sw));
+      for (std::size_t other = 0; other + 1 < task.signals.size(); ++other)
+        if (task.signals[other] == task.signals.back())
+          in.fail(sw + ".name", "'" + task.signals.back() + "' is also signals[" + std::to_string(other) + "]'s");
       task.units.push_back(in.string(sj, "unit", sw));
       ProMP p;
       p.basis = library.options.basis;

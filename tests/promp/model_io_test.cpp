@@ -204,12 +204,35 @@ TEST_F(ModelIo, BadFieldsAreNamed) {
       {"missing cov row", [](json& j) { j["tasks"][1]["signals"][0]["cov_w"].erase(5); }, "tasks[1].signals[0].cov_w"},
       {"zero noise", [](json& j) { j["tasks"][0]["signals"][0]["obs_noise_var"] = 0.0; },
        "tasks[0].signals[0].obs_noise_var"},
-      {"bad basis", [](json& j) { j["basis"]["n_basis"] = 1; }, "basis"},
+      {"bad basis", [](json& j) { j["basis"]["n_basis"] = 1; }, "basis.n_basis"},
       {"empty alphas", [](json& j) { j["tasks"][0]["alphas"] = json::array(); }, "tasks[0].alphas"},
       {"other signals", [](json& j) { j["tasks"][2]["signals"][1]["name"] = "waist_z"; }, "tasks[2].signals"},
   };
   for (const FieldCase& c : cases) {
     const core::InputError e = refusal(edited(c.edit));
+    EXPECT_NE(e.reason().find(std::string("'") + c.field + "'"), std::string::npos) << c.name << ": " << e.what();
+  }
+}
+
+// issue 19: these loaded (K = 20.7 read as 20, n_demos = 1e12 cast to an int, speed factors of 0 or -1, two tasks
+// of one name)
+TEST_F(ModelIo, DimensionsCountsSpeedsAndNamesOutOfRangeAreRefusedNamingTheField) {
+  const FieldCase cases[] = {
+      {"fractional K", [](json& j) { j["basis"]["n_basis"] = 20.7; }, "basis.n_basis"},
+      {"huge K", [](json& j) { j["basis"]["n_basis"] = 1e12; }, "basis.n_basis"},
+      {"fractional n_demos", [](json& j) { j["tasks"][1]["n_demos"] = 6.5; }, "tasks[1].n_demos"},
+      {"huge n_demos", [](json& j) { j["tasks"][1]["n_demos"] = 1e12; }, "tasks[1].n_demos"},
+      {"zero n_demos", [](json& j) { j["tasks"][0]["n_demos"] = 0; }, "tasks[0].n_demos"},
+      {"zero alpha", [](json& j) { j["tasks"][2]["alphas"][0] = 0.0; }, "tasks[2].alphas"},
+      {"negative alpha", [](json& j) { j["tasks"][2]["alphas"][1] = -1.0; }, "tasks[2].alphas"},
+      {"duplicated task", [](json& j) { j["tasks"][3]["name"] = j["tasks"][1]["name"]; }, "tasks[3].name"},
+      {"duplicated signal", [](json& j) { j["tasks"][0]["signals"][1]["name"] = j["tasks"][0]["signals"][0]["name"]; },
+       "tasks[0].signals[1].name"},
+      {"a year long", [](json& j) { j["tasks"][0]["mean_duration_s"] = 3.2e7; }, "tasks[0].mean_duration_s"},
+  };
+  for (const FieldCase& c : cases) {
+    const core::InputError e = refusal(edited(c.edit));
+    EXPECT_EQ(e.file(), "model.json") << c.name;
     EXPECT_NE(e.reason().find(std::string("'") + c.field + "'"), std::string::npos) << c.name << ": " << e.what();
   }
 }
