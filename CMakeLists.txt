@@ -296,6 +296,30 @@ if(PRESCIENT_BUILD_TESTS)
   add_test(NAME cli.predict_refuses_missing_model COMMAND prescient_cli predict -m "${cli_dir}/absent.json"
            "${PRESCIENT_DATA_DIR}/putaside_box/p2.csv")
   set_tests_properties(cli.predict_refuses_missing_model PROPERTIES WILL_FAIL TRUE)
+  # issue 19: predict read every sibling of its input (tests/data/predict_siblings/corrupt.csv) and failed on a bad one
+  add_test(NAME cli.predict_reads_only_its_input COMMAND prescient_cli predict -m "${cli_dir}/model.json"
+           "${CMAKE_CURRENT_SOURCE_DIR}/tests/data/predict_siblings/motion.csv" -o "${cli_dir}/prediction_siblings.csv")
+  set_tests_properties(cli.predict_reads_only_its_input PROPERTIES FIXTURES_REQUIRED cli_model
+                       PASS_REGULAR_EXPRESSION "task=putaside_box" FAIL_REGULAR_EXPRESSION "corrupt.csv")
+  # issue 19: option values out of their range are refused at parsing, naming the option (options.hpp's validators),
+  # before any file is read or anything allocated
+  set(cli_p2 "${PRESCIENT_DATA_DIR}/putaside_box/p2.csv")
+  foreach(bad IN ITEMS "predict_horizon_1e7|predict|-m;${cli_dir}/model.json;${cli_p2};--horizon;1e7|--horizon"
+                       "predict_horizon_1e9|predict|-m;${cli_dir}/model.json;${cli_p2};--horizon;1e9|--horizon"
+                       "predict_observe_negative|predict|-m;${cli_dir}/model.json;${cli_p2};--observe;-5|--observe"
+                       "train_rate_1e-300|train|${PRESCIENT_DATA_DIR}/putaside_box;--rate-hz;1e-300|--rate-hz"
+                       "replay_jitter_negative|replay|-m;${cli_dir}/model.json;${cli_p2};--jitter;-1|--jitter"
+                       "qp_solve_n_negative|qp-solve|${cli_dir}/qp_bad.jsonl;--generate;3;--n;-5|--n"
+                       "eval_compensation_round_trip_negative|eval;compensation|--round-trip;-5|--round-trip")
+    string(REPLACE "|" ";" fields "${bad}")
+    list(GET fields 0 name)
+    list(GET fields -1 option)
+    list(SUBLIST fields 1 -1 args)
+    list(POP_BACK args)
+    add_test(NAME cli.refuses_${name} COMMAND sh -c "\"$0\" \"$@\" 2>&1; echo exit=$?" $<TARGET_FILE:prescient_cli> ${args})
+    set_tests_properties(cli.refuses_${name} PROPERTIES
+                         PASS_REGULAR_EXPRESSION "${option}: .* is outside .*exit=[1-9]" FAIL_REGULAR_EXPRESSION "wrote")
+  endforeach()
   add_test(NAME cli.eval_prediction COMMAND prescient_cli eval prediction "${PRESCIENT_DATA_DIR}/putaside_box"
            --json "${cli_dir}/prediction.json")
   set_tests_properties(cli.eval_prediction PROPERTIES PASS_REGULAR_EXPRESSION "right_hand")
@@ -378,6 +402,12 @@ if(PRESCIENT_BUILD_TESTS)
   add_test(NAME cli.sim_refuses_missing_reference COMMAND prescient_cli sim --references "${cli_dir}/absent.csv"
            --out "${cli_dir}/sim_absent")
   set_tests_properties(cli.sim_refuses_missing_reference PROPERTIES WILL_FAIL TRUE)
+  # issue 19: a gap of 1e5 s in a reference made sim allocate until it died, leaving an empty output folder
+  add_test(NAME cli.sim_refuses_a_gap_of_1e5_s
+           COMMAND sh -c "\"$<TARGET_FILE:prescient_cli>\" sim --references \"${CMAKE_CURRENT_SOURCE_DIR}/tests/data/ref_gap_1e5s.csv\" --out \"${cli_dir}/sim_gap\" 2>&1; echo exit=$?; if [ -e \"${cli_dir}/sim_gap\" ]; then echo half-written; fi")
+  set_tests_properties(cli.sim_refuses_a_gap_of_1e5_s PROPERTIES
+                       PASS_REGULAR_EXPRESSION "ref_gap_1e5s.csv:4:1: .*more than a motion's 3600 s.*exit=[1-9]"
+                       FAIL_REGULAR_EXPRESSION "half-written")
   if(PRESCIENT_HAVE_LSTM)
     # a tiny configuration of Figs. S6-S7 (1 s horizon, 2 seeds, 3 epochs) on PutasideBox
     add_test(NAME cli.eval_lstm COMMAND prescient_cli eval lstm --dataset "${PRESCIENT_DATA_DIR}/putaside_box"

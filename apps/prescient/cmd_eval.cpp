@@ -188,7 +188,9 @@ void register_eval(CLI::App& app) {
   comp->add_option("datasets", c->datasets, "dataset folders for leave-one-out (default: the shipped PutasideBox)");
   comp->add_option("--train", c->train, "training dataset folders (with --test)");
   comp->add_option("--test", c->test, "test dataset folders (with --train)");
-  comp->add_option("--round-trip", c->options.round_trips_s, "mean round trips [s] to replay")->capture_default_str();
+  comp->add_option("--round-trip", c->options.round_trips_s, "mean round trips [s] to replay")
+      ->check(link_seconds())
+      ->capture_default_str();
   comp->add_flag("--per-motion", c->per_motion,
                  "also print one line per replayed motion: recognised task, alpha, onset, end of the transition,\n"
                  "fallback ticks, right-hand RMS error (compensated / delayed) with and after the transition");

@@ -1,26 +1,21 @@
 // apps/prescient/cmd_predict.cpp: `prescient predict` — recognise a partial motion and predict its continuation.
 #include <cstdio>
-#include <filesystem>
 #include <memory>
+
+#include <fmt/format.h>
 
 #include "commands.hpp"
 #include "options.hpp"
 #include "prescient/io/csv.hpp"
+#include "prescient/io/dataset.hpp"
 #include "prescient/core/error.hpp"
 #include "prescient/promp/model_io.hpp"
 
 namespace prescient::cli {
 namespace {
 
-// the prediction signals of one recording file: a plain CSV, or one recording of a dataset folder
-core::Trajectory load_input(const std::string& path, const DatasetArgs& dataset) {
-  namespace fs = std::filesystem;
-  if (!fs::is_regular_file(path)) throw core::InputError(path, "no such file");
-  for (const core::Motion& m : io::load_task_folder(fs::path(path).parent_path(), dataset.load_options()))
-    if (fs::equivalent(m.trajectory.source, path)) return m.trajectory;
-  throw core::InputError(path, "not a recording of a known layout (a pN.csv of an Xsens or paper folder, or a "
-                               "'time,...' CSV)");
-}
+// the most samples predict writes: an hour at 1 kHz
+constexpr double kMaxPredictedSamples = 3.6e6;
 
 }  // namespace
 
@@ -39,18 +34,20 @@ void register_predict(CLI::App& app) {
       "(columns time, <signal>, <signal>_std; time since the motion started). Prints task, alpha, confidence.");
   cmd->add_option("-m,--model", a->model, "model file written by 'prescient train'")->required();
   cmd->add_option("input", a->input, "a recording: pN.csv of a dataset folder, or a time,<signal>... CSV")->required();
-  cmd->add_option("--observe", a->observe_s, "seconds observed from the start (overrides --fraction)");
+  cmd->add_option("--observe", a->observe_s, "seconds observed from the start (overrides --fraction)")
+      ->check(motion_seconds());
   cmd->add_option("--fraction", a->fraction, "fraction of the recording observed")
       ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
   cmd->add_option("--horizon", a->horizon_s, "seconds predicted after the last observation (default: to the "
-                                             "estimated end of the motion)");
+                                             "estimated end of the motion)")
+      ->check(motion_seconds());
   cmd->add_option("-o,--out", a->out, "CSV to write")->capture_default_str();
   add_dataset_options(*cmd, a->dataset);
   add_recognition_options(*cmd, a->recognition);
   cmd->callback([a] {
     const promp::TaskLibrary library = promp::load_library(a->model);
-    const core::Trajectory input = core::select(load_input(a->input, a->dataset), library.tasks.front().signals);
+    const core::Trajectory input = core::select(io::load_recording(a->input, a->dataset.load_options()), library.tasks.front().signals);
     const Eigen::VectorXd t_rel = input.time_s.array() - input.time_s(0);
     const double t_obs = a->observe_s >= 0.0 ? a->observe_s : a->fraction * input.duration_s();
     int n_obs = 0;
@@ -63,7 +60,14 @@ void register_predict(CLI::App& app) {
     const double t_last = t_rel(n_obs - 1);
     const double t_stop = a->horizon_s > 0.0 ? t_last + a->horizon_s : std::max(r.duration_s, t_last);
     const double dt = input.n_samples() > 1 ? input.duration_s() / (input.n_samples() - 1) : 0.01;
-    const int n_out = std::max(1, static_cast<int>((t_stop - t_last) / dt));
+    // every bound is checked (the recording and the horizon span at most an hour, the rate at most 10 kHz): the
+    // count is too, before anything is allocated
+    const double samples = std::max(1.0, std::floor((t_stop - t_last) / std::max(dt, 1.0 / core::kMaxRateHz)));
+    if (samples > kMaxPredictedSamples)
+      throw core::InputError(a->input, fmt::format("{:.3g} s predicted at its {:.3g} s spacing is {:.3g} samples, "
+                                                   "more than {:.3g}: lower --horizon",
+                                                   t_stop - t_last, dt, samples, kMaxPredictedSamples));
+    const int n_out = static_cast<int>(samples);
     Eigen::VectorXd times(n_out);
     for (int i = 0; i < n_out; ++i) times(i) = t_last + (i + 1) * dt;
     Eigen::MatrixXd mean, std;

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "commands.hpp"
+#include "options.hpp"
 #include "prescient/wbc/qp.hpp"
 #include "prescient/wbc/qp_bench.hpp"
 #include "prescient/wbc/qp_json.hpp"
@@ -13,6 +14,9 @@
 namespace prescient::cli {
 
 namespace {
+
+// the most variables or rows of a generated QP
+constexpr int kMaxQpSize = 2000;
 
 struct QpSolveArgs {
   std::string file;
@@ -148,20 +152,39 @@ void register_qp_solve(CLI::App& app) {
       "solve times, how many were optimal and the largest deviation from the file's x");
   cmd->add_option("file", a->file, "the QP file (.jsonl), one problem per line")->required();
   cmd->add_option("--generate", a->generate,
-                  "first write this many generated controller-like QPs (a smoothly drifting sequence) to the file");
-  cmd->add_option("--n", a->spec.n, "generated: variables (32 joints + 6 floating base = 38)")->capture_default_str();
-  cmd->add_option("--m", a->spec.m, "generated: rows of A")->capture_default_str();
-  cmd->add_option("--equalities", a->spec.n_equalities, "generated: equality rows")->capture_default_str();
-  cmd->add_option("--pull", a->spec.pull, "generated: how far the unconstrained minimum is (more: more active)")
+                  "first write this many generated controller-like QPs (a smoothly drifting sequence) to the file")
+      ->check(count(0, 10'000'000));
+  // a dense QP of n variables holds n x n and m x n matrices: a few thousand is far above a humanoid's (38)
+  cmd->add_option("--n", a->spec.n, "generated: variables (32 joints + 6 floating base = 38)")
+      ->check(count(1, kMaxQpSize))
       ->capture_default_str();
-  cmd->add_option("--condition", a->spec.hessian_condition, "generated: condition number of H")->capture_default_str();
+  cmd->add_option("--m", a->spec.m, "generated: rows of A")->check(count(0, kMaxQpSize))->capture_default_str();
+  cmd->add_option("--equalities", a->spec.n_equalities, "generated: equality rows")
+      ->check(count(0, kMaxQpSize))
+      ->capture_default_str();
+  cmd->add_option("--pull", a->spec.pull, "generated: how far the unconstrained minimum is (more: more active)")
+      ->check(CLI::Range(0.0, 1e6))
+      ->capture_default_str();
+  cmd->add_option("--condition", a->spec.hessian_condition, "generated: condition number of H")
+      ->check(CLI::Range(1.0, 1e12))
+      ->capture_default_str();
   cmd->add_option("--ticks-per-keyframe", a->ticks_per_keyframe, "generated: ticks between random keyframes")
+      ->check(count(1, 1'000'000))
       ->capture_default_str();
   cmd->add_option("--seed", a->seed, "generated: random seed")->capture_default_str();
-  cmd->add_option("--repetitions", a->repetitions, "timing passes over the file")->capture_default_str();
-  cmd->add_option("--time-budget-us", a->time_budget_us, "per-solve time budget in microseconds (0 = none)")
+  cmd->add_option("--repetitions", a->repetitions, "timing passes over the file")
+      ->check(count(1, 1'000'000))
       ->capture_default_str();
-  cmd->callback([a] { run_qp_solve(*a); });
+  cmd->add_option("--time-budget-us", a->time_budget_us, "per-solve time budget in microseconds (0 = none)")
+      ->check(CLI::Range(0.0, 1e9))
+      ->capture_default_str();
+  cmd->callback([a] {
+    if (a->spec.n_equalities > a->spec.m)
+      throw CLI::ValidationError("--equalities", "more equality rows than --m rows (" +
+                                                     std::to_string(a->spec.n_equalities) + " > " +
+                                                     std::to_string(a->spec.m) + ")");
+    run_qp_solve(*a);
+  });
 }
 
 }  // namespace prescient::cli

@@ -29,22 +29,18 @@ void register_replay(CLI::App& app) {
       "(compensated_*) and the state (mode: 0 delayed, 1 recognising, 2 transition, 3 compensated, 4 fallback).");
   cmd->add_option("-m,--model", a->model, "model file written by 'prescient train'")->required();
   cmd->add_option("input", a->input, "the motion: a pN.csv of a dataset folder, or a time,<signal>... CSV")->required();
-  cmd->add_option("--round-trip", a->round_trip_s, "mean round-trip delay [s]")->check(CLI::Range(0.0, 20.0))->capture_default_str();
-  cmd->add_option("--jitter", a->jitter_s, "std of the forward jitter [s] (default 2/15 of the forward delay)");
+  cmd->add_option("--round-trip", a->round_trip_s, "mean round-trip delay [s]")->check(link_seconds())->capture_default_str();
+  cmd->add_option("--jitter", a->jitter_s, "std of the forward jitter [s] (default 2/15 of the forward delay)")
+      ->check(link_seconds());
   cmd->add_option("--loss", a->loss, "packet loss probability")->check(CLI::Range(0.0, 0.99))->capture_default_str();
   cmd->add_option("--seed", a->seed, "seed of the link")->capture_default_str();
   cmd->add_option("-o,--out", a->out, "CSV to write")->capture_default_str();
   add_compensator_options(*cmd, a->config, a->blend);
   add_dataset_options(*cmd, a->dataset);
   cmd->callback([a] {
-    namespace fs = std::filesystem;
     const promp::TaskLibrary library = promp::load_library(a->model);
-    core::Trajectory motion;
-    bool found = false;
-    if (!fs::is_regular_file(a->input)) throw core::InputError(a->input, "no such file");
-    for (const core::Motion& m : io::load_task_folder(fs::path(a->input).parent_path(), a->dataset.load_options()))
-      if (fs::equivalent(m.trajectory.source, a->input)) motion = m.trajectory, found = true;
-    if (!found) throw core::InputError(a->input, "not a recording of a known layout");
+    // the input alone: its folder's other files are not read
+    core::Trajectory motion = io::load_recording(a->input, a->dataset.load_options());
     motion = core::resample_uniform(core::select(motion, library.tasks.front().signals), 100.0);
     a->config.blend = a->blend == "paper" ? compensate::BlendMode::kPaper : compensate::BlendMode::kBounded;
     a->config.backward_delay_s = 0.5 * a->round_trip_s;

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "commands.hpp"
+#include "options.hpp"
 #include "prescient/io/csv.hpp"
 #include "prescient/io/dataset.hpp"
 #include "prescient/core/error.hpp"
@@ -320,7 +321,7 @@ void register_sim(CLI::App& app) {
   cmd->add_option("--all", a->all, "dataset folders: play every motion, print per-motion and total figures")
       ->excludes("--references");
   cmd->add_option("--json", a->json, "with --all: also write the per-motion figures to this file");
-  cmd->add_option("--rate-hz", a->rate_hz, "rate of Xsens recordings")->check(CLI::PositiveNumber)->capture_default_str();
+  cmd->add_option("--rate-hz", a->rate_hz, "rate of Xsens recordings")->check(rate_hz(false))->capture_default_str();
   cmd->add_option("--width", a->width_px, "video width")->check(CLI::Range(16, 1280))->capture_default_str();
   cmd->add_option("--height", a->height_px, "video height")->check(CLI::Range(16, 960))->capture_default_str();
   cmd->callback([a] {

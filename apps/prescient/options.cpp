@@ -1,9 +1,58 @@
 // apps/prescient/options.cpp: shared command-line options.
 #include "options.hpp"
 
+#include <cmath>
+
 #include "prescient/core/error.hpp"
 
 namespace prescient::cli {
+
+namespace {
+
+// a validator of numbers within [lo, hi] (and 0 when zero_too), described as `what`
+CLI::Validator number_in(double lo, double hi, bool zero_too, bool integer, const std::string& what) {
+  return CLI::Validator(
+      [=](std::string& input) -> std::string {
+        double value = 0.0;
+        if (!CLI::detail::lexical_cast(input, value) || !std::isfinite(value)) return "not a number: " + input;
+        if (integer && value != std::floor(value)) return "not an integer: " + input;
+        if (zero_too && value == 0.0) return std::string();
+        if (!(value >= lo && value <= hi)) return input + " is outside " + what;
+        return std::string();
+      },
+      what, "");
+}
+
+std::string shortest_number(double value) {
+  std::string text = std::to_string(value);
+  while (text.find('.') != std::string::npos && (text.back() == '0' || text.back() == '.')) {
+    const bool dot = text.back() == '.';
+    text.pop_back();
+    if (dot) break;
+  }
+  return text;
+}
+
+}  // namespace
+
+CLI::Validator motion_seconds() {
+  return number_in(0.0, core::kMaxMotionDurationS, false, false,
+                   "[0, " + shortest_number(core::kMaxMotionDurationS) + "] s (a motion lasts at most an hour)");
+}
+
+CLI::Validator link_seconds() {
+  return number_in(0.0, kMaxLinkDelayS, false, false, "[0, " + shortest_number(kMaxLinkDelayS) + "] s");
+}
+
+CLI::Validator rate_hz(bool or_default) {
+  return number_in(core::kMinRateHz, core::kMaxRateHz, or_default, false,
+                   "[" + shortest_number(core::kMinRateHz) + ", " + shortest_number(core::kMaxRateHz) + "] Hz" +
+                       (or_default ? " (0: the layout's default)" : ""));
+}
+
+CLI::Validator count(int lo, int hi) {
+  return number_in(lo, hi, false, true, "[" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+}
 
 io::LoadOptions DatasetArgs::load_options() const {
   io::LoadOptions o;
@@ -23,7 +72,7 @@ void add_dataset_options(CLI::App& cmd, DatasetArgs& args) {
       ->capture_default_str();
   cmd.add_option("--rate-hz", args.rate_hz,
                  "sampling rate of headerless recordings; 0 = the layout's default (Xsens 60 Hz, paper 100 Hz)")
-      ->check(CLI::Range(0.0, 10000.0))
+      ->check(rate_hz(true))
       ->capture_default_str();
 }
 

@@ -12,6 +12,17 @@
 
 namespace prescient::cli {
 
+// the ranges of the options' physical quantities, one place for each (a validator's failure names the option):
+// a time span within a motion [s]: [0, core::kMaxMotionDurationS]
+CLI::Validator motion_seconds();
+// a delay of the link [s] (round trip, jitter): [0, kMaxLinkDelayS]
+inline constexpr double kMaxLinkDelayS = 20.0;
+CLI::Validator link_seconds();
+// a sampling rate [Hz] within [core::kMinRateHz, core::kMaxRateHz]; or_default: 0 (the layout's default) too
+CLI::Validator rate_hz(bool or_default);
+// an integer count within [lo, hi] (sizes of what is allocated: variables, rows, samples)
+CLI::Validator count(int lo, int hi);
+
 // how datasets are read
 struct DatasetArgs {
   std::string format = "auto";
