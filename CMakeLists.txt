@@ -310,7 +310,9 @@ if(PRESCIENT_BUILD_TESTS)
                        "train_rate_1e-300|train|${PRESCIENT_DATA_DIR}/putaside_box;--rate-hz;1e-300|--rate-hz"
                        "replay_jitter_negative|replay|-m;${cli_dir}/model.json;${cli_p2};--jitter;-1|--jitter"
                        "qp_solve_n_negative|qp-solve|${cli_dir}/qp_bad.jsonl;--generate;3;--n;-5|--n"
-                       "eval_compensation_round_trip_negative|eval;compensation|--round-trip;-5|--round-trip")
+                       "eval_compensation_round_trip_negative|eval;compensation|--round-trip;-5|--round-trip"
+                       "retarget_rate_1e-300|retarget|${cli_dir}/absent;-o;${cli_dir}/x;--rate-hz;1e-300|--rate-hz"
+                       "operator_rate_half|operator|${cli_dir}/absent;--rate-hz;0.5|--rate-hz")
     string(REPLACE "|" ";" fields "${bad}")
     list(GET fields 0 name)
     list(GET fields -1 option)

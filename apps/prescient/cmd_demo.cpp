@@ -4,6 +4,7 @@
 #include <memory>
 
 #include "commands.hpp"
+#include "options.hpp"
 #include "prescient/runtime/demo.hpp"
 
 namespace prescient::cli {
@@ -27,7 +28,9 @@ void register_demo(CLI::App& app) {
   cmd->add_option("--jitter-buffer", a->jitter_buffer_s, "the operator's jitter buffer d [s]")
       ->check(CLI::Range(0.0, 2.0))
       ->capture_default_str();
-  cmd->add_option("--sigma", a->forward_jitter_s, "forward jitter std [s]; < 0: 2/15 tau_f,D (S6)")->capture_default_str();
+  cmd->add_option("--sigma", a->forward_jitter_s, "forward jitter std [s]; < 0: 2/15 tau_f,D (S6)")
+      ->check(CLI::Range(-kMaxLinkDelayS, kMaxLinkDelayS))
+      ->capture_default_str();
   cmd->add_option("--motions-per-task", a->max_motions_per_task, "play at most this many test motions per task (0: all)")
       ->check(CLI::Range(0, 1000))
       ->capture_default_str();

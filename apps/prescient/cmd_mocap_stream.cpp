@@ -171,7 +171,7 @@ void register_mocap_stream(CLI::App& app) {
       ->check(CLI::ExistingFile);
   cmd->add_option("--to", a->to, "destination a.b.c.d:port (MVN's default port is 9763)")->capture_default_str();
   cmd->add_option("--rate-hz", a->rate_hz, "sampling rate of the recording")
-      ->check(CLI::Range(0.1, 10000.0))
+      ->check(rate_hz(false))
       ->capture_default_str();
   cmd->add_option("--speed", a->speed, "playback speed, x real time")
       ->check(CLI::Range(0.001, 10000.0))

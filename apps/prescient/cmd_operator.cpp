@@ -64,7 +64,7 @@ void register_operator(CLI::App& app) {
                                            "references first (what 'prescient retarget' does)");
   cmd->add_option("--rate-hz", a->rate_hz, "sampling rate of headerless recordings (default: the layout's own, "
                                            "Xsens 60 Hz, paper 100 Hz)")
-      ->check(CLI::Range(0.1, 10000.0));
+      ->check(rate_hz(true));
   cmd->add_option("--motions", a->motions, "the motions to play, in this order: task/id or id, comma separated")
       ->delimiter(',');
   cmd->add_option("--max-motions", a->max_motions, "play only the first N motions (0: all)")

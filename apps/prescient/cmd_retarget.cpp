@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "commands.hpp"
+#include "options.hpp"
 #include "prescient/io/csv.hpp"
 #include "prescient/io/dataset.hpp"
 #include "prescient/core/error.hpp"
@@ -61,7 +62,7 @@ void register_retarget(CLI::App& app) {
       ->required();
   cmd->add_option("-o,--out", a->out, "output CSV file (for a recording) or folder")->required();
   cmd->add_option("--rate-hz", a->rate_hz, "sampling rate of the recordings")
-      ->check(CLI::PositiveNumber)
+      ->check(rate_hz(false))
       ->capture_default_str();
   cmd->callback([a] {
     const retarget::RetargetModel model = retarget::make_retarget_model(retarget::load_default_robot_home());
