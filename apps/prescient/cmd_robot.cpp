@@ -54,7 +54,7 @@ void register_robot(CLI::App& app) {
   cmd->add_option("--key", a->node.key_file, "pre-shared key file: only packets with a valid HMAC-SHA256 count")
       ->check(CLI::ExistingFile);
   cmd->add_flag("--delayed", a->delayed, "no compensation: execute the newest received command (the baseline)");
-  cmd->add_flag("--anticipate-balance", a->node.anticipate_balance,
+  cmd->add_flag("--anticipate-balance", a->node.tick.anticipate_balance,
                 "also take the CoM, waist and leg references from the prediction (by default they follow the\n"
                 "delayed command: the predicted squat of a misrecognised motion tipped the simulated robot over)");
   cmd->add_option("--backward-delay", a->backward_delay_s, "tau_b,D until the first link report [s]")
@@ -66,13 +66,13 @@ void register_robot(CLI::App& app) {
   cmd->add_option("--duration", a->node.duration_s, "stop after this long [s] (0: at Ctrl-C)")
       ->check(CLI::Range(0.0, 1e6))
       ->capture_default_str();
-  cmd->add_option("--engage", a->node.engage_s, "ramp to the operator's reference over this long [s]")
+  cmd->add_option("--engage", a->node.tick.engage_s, "ramp to the operator's reference over this long [s]")
       ->check(CLI::Range(0.05, 60.0))
       ->capture_default_str();
-  cmd->add_option("--hold-after", a->node.hold_after_s, "hold when no command arrived for this long [s]")
+  cmd->add_option("--hold-after", a->node.tick.hold_after_s, "hold when no command arrived for this long [s]")
       ->check(CLI::Range(0.02, 60.0))
       ->capture_default_str();
-  cmd->add_option("--return-after", a->node.return_after_s, "return to the home posture after this long [s]")
+  cmd->add_option("--return-after", a->node.tick.return_after_s, "return to the home posture after this long [s]")
       ->check(CLI::Range(0.02, 3600.0))
       ->capture_default_str();
   cmd->add_flag("--no-render", a->no_render, "do not render the cameras");

@@ -65,7 +65,6 @@ Compensator::Compensator(const promp::TaskLibrary& library, CompensatorConfig co
   // the onset, the speed search and the divergence test (S29) all watch the hands: a library without one would
   // leave the compensator delayed forever
   layout_.require_a_hand("the compensator");
-  hands_ = layout_.hand_groups();
   blend_scale_.resize(n_signals_);
   for (int s = 0; s < n_signals_; ++s) {
     const std::string& u = layout_[s].unit;
@@ -231,7 +230,7 @@ bool Compensator::diverging(CompensatorState& s) const {
   Eigen::VectorXd& phi = s.posterior.scratch;
   auto outside_at = [&](double phase) {
     task.promps.front().basis.evaluate(phase, phi);
-    for (int c0 : hands_)
+    for (int c0 : layout_.hand_groups())
       for (int k = 0; k < 3; ++k) {
         const promp::ProMP& prior = task.promps[static_cast<std::size_t>(c0 + k)];
         promp::Posterior& p = s.posterior.signals[static_cast<std::size_t>(c0 + k)];
@@ -286,7 +285,7 @@ void Compensator::update_motion(CompensatorState& s, double operator_now_s) cons
   if (s.n_obs >= 2) {
     const double dt = s.obs_stamp_s(s.n_obs - 1) - s.obs_stamp_s(s.n_obs - 2);
     if (dt > 0.0)
-      for (int c : hands_)
+      for (int c : layout_.hand_groups())
         speed = std::max(speed, (s.obs_values.row(s.n_obs - 1).segment(c, 3) -
                                  s.obs_values.row(s.n_obs - 2).segment(c, 3)).norm() / dt);
   }
@@ -306,11 +305,12 @@ void Compensator::update_motion(CompensatorState& s, double operator_now_s) cons
         const int reference = static_cast<int>(
             std::lower_bound(s.obs_stamp_s.data(), s.obs_stamp_s.data() + s.n_obs, from) - s.obs_stamp_s.data());
         const int newest = s.n_obs - 1;
+        const std::vector<int>& hands = layout_.hand_groups();
         if (reference < newest &&
-            promp::displaced(s.obs_values, reference, newest, hands_, library_.options.onset_displacement)) {
+            promp::displaced(s.obs_values, reference, newest, hands, library_.options.onset_displacement)) {
           s.mode = Mode::kRecognising;
           s.onset_stamp_s =
-              s.obs_stamp_s(promp::backdate_onset(s.obs_stamp_s, s.obs_values, reference, newest, hands_, library_.options));
+              s.obs_stamp_s(promp::backdate_onset(s.obs_stamp_s, s.obs_values, reference, newest, hands, library_.options));
           ++s.motions;
         }
       } else if (speed > library_.options.onset_speed && s.n_obs >= 2) {

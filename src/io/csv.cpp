@@ -90,6 +90,18 @@ std::vector<std::string_view> split_lines(std::string_view text) {
   return lines;
 }
 
+// the number of lines before the blank ones at the end (accepted); throws on a file that has none
+std::size_t content_lines(const std::string& file, const std::vector<std::string_view>& lines) {
+  std::size_t n_lines = lines.size();
+  while (n_lines > 0 && is_blank(lines[n_lines - 1])) {
+    --n_lines;
+  }
+  if (n_lines == 0) {
+    throw InputError(file, 1, 1, "empty file");
+  }
+  return n_lines;
+}
+
 // splits a line into cells; comma cells are trimmed, whitespace cells are the non-blank runs
 void split_cells(std::string_view line, bool comma, std::vector<std::string_view>& cells) {
   cells.clear();
@@ -260,13 +272,7 @@ NumericTable read_numeric_table(const std::filesystem::path& path, bool has_head
   const std::string text = read_text(path);
   const std::vector<std::string_view> lines = split_lines(text);
 
-  std::size_t n_lines = lines.size();
-  while (n_lines > 0 && is_blank(lines[n_lines - 1])) {
-    --n_lines;
-  }
-  if (n_lines == 0) {
-    throw InputError(file, 1, 1, "empty file");
-  }
+  const std::size_t n_lines = content_lines(file, lines);
   bool comma = delimiter == Delimiter::kComma;
   if (delimiter == Delimiter::kAuto) {
     comma = lines[0].find(',') != std::string_view::npos;
@@ -330,13 +336,7 @@ std::vector<TextRow> read_text_rows(const std::filesystem::path& path) {
   const std::string file = path.string();
   const std::string text = read_text(path);
   const std::vector<std::string_view> lines = split_lines(text);
-  std::size_t n_lines = lines.size();
-  while (n_lines > 0 && is_blank(lines[n_lines - 1])) {
-    --n_lines;
-  }
-  if (n_lines == 0) {
-    throw InputError(file, 1, 1, "empty file");
-  }
+  const std::size_t n_lines = content_lines(file, lines);
   std::vector<TextRow> rows;
   rows.reserve(n_lines);
   std::vector<std::string_view> cells;

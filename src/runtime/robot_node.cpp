@@ -83,16 +83,6 @@ struct Published {
 
 }  // namespace
 
-wbc::TickConfig RobotNodeConfig::tick_config() const {
-  wbc::TickConfig t;
-  t.anticipate_balance = anticipate_balance;
-  t.engage_s = engage_s;
-  t.hold_after_s = hold_after_s;
-  t.return_after_s = return_after_s;
-  t.return_s = return_s;
-  return t;
-}
-
 nlohmann::json RobotReport::to_json() const {
   nlohmann::json j;
   j["ticks"] = ticks;
@@ -678,7 +668,7 @@ RobotReport RobotNode::run(const std::atomic<bool>& stop_requested, const std::f
   const RobotNodeConfig& cfg = s.config;
   // the robot: its model (the library's layout with the robot's limits) and one run's state, at home
   wbc::WholeBodyController controller(s.plant.model(), cfg.controller);
-  const wbc::RobotModel model(s.plant, controller, s.compensator.layout(), cfg.tick_config());
+  const wbc::RobotModel model(s.plant, controller, s.compensator.layout(), cfg.tick);
   wbc::RobotData data(model, s.plant, controller);
   wbc::TickOutput out = wbc::make_tick_output(model);
   const double dt = model.period_s();
@@ -765,7 +755,7 @@ void RobotNode::Impl::control_loop(const std::atomic<bool>& stop_requested,
     wbc::TickInput in;
     in.now_s = now_s;
     in.since_last_command_s = last_arrival > 0 ? static_cast<double>(start_ns - last_arrival) * 1e-9 : 1e9;
-    in.commands_alive = pub.valid && in.since_last_command_s < config.hold_after_s;
+    in.commands_alive = pub.valid && in.since_last_command_s < config.tick.hold_after_s;
     in.desired = &desired;
     in.delayed = &pub.delayed;
     in.clock_ns = core::monotonic_now_ns;  // the stage stamps of the state packet

@@ -54,7 +54,7 @@ int replay_log_through_the_tick(const std::filesystem::path& log_path, const pro
                     ref_c = column("ref_" + first_signal), q_c = column(std::string("q_cmd_") + std::string(sim::kJointNames[0]));
   sim::Plant plant;
   wbc::WholeBodyController controller(plant.model(), cfg.controller);
-  const wbc::RobotModel model(plant, controller, promp::signal_layout(library), cfg.tick_config());
+  const wbc::RobotModel model(plant, controller, promp::signal_layout(library), cfg.tick);
   wbc::RobotData data(model, plant, controller);
   wbc::TickOutput out = wbc::make_tick_output(model);
   Eigen::VectorXd desired(n), delayed(n);
@@ -115,9 +115,9 @@ TEST(RobotNodeLoopback, EngagesTracksHoldsAndRejectsForgeries) {
   cfg.compensate = false;
   cfg.render = false;
   cfg.duration_s = 7.0;
-  cfg.engage_s = 1.0;
-  cfg.hold_after_s = 0.25;
-  cfg.return_after_s = 60.0;
+  cfg.tick.engage_s = 1.0;
+  cfg.tick.hold_after_s = 0.25;
+  cfg.tick.return_after_s = 60.0;
   cfg.realtime_priority = false;
   cfg.controller.qp.time_budget_us = 0.0;  // a loaded machine must not hold a command the replay below would not
   cfg.log_path = (dir / "robot_log.csv").string();

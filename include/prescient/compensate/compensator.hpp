@@ -217,7 +217,6 @@ class Compensator {
   core::SignalLayout layout_;         // the library's signals
   CompensatorConfig config_;
   int n_signals_ = 0;
-  std::vector<int> hands_;            // first column of each hand xyz group
   Eigen::VectorXd blend_scale_;       // (N) Delta y units per signal unit: 1000 for m (mm), 1800/pi for rad
 };
 

@@ -49,13 +49,13 @@ struct RobotNodeConfig {
   net::Endpoint peer{net::kLoopbackAddress, kRelayRobotPort};  // where state, video and sync requests go
   std::string key_file;               // pre-shared HMAC key: packets without a valid tag are dropped (empty: none)
   bool compensate = true;             // false: the robot executes the newest received command (the baseline)
-  bool anticipate_balance = false;    // also the balance signals (CoM, waist, legs) from the prediction;
-                                      // false: those follow the delayed command (wbc::robot_layout says why)
+  wbc::TickConfig tick;               // the robot's tick: anticipate_balance (the balance signals from the
+                                      // prediction too; false: from the delayed command, wbc::robot_layout says
+                                      // why) and the safety supervisor's engage / hold / return ramps
   compensate::CompensatorConfig compensator;  // its backward delay is the default until a link report arrives
   wbc::ControllerConfig controller;   // the whole-body controller's weights, caps and QP time budget
   std::string model_path;             // MJCF; empty: sim::default_model_path()
   double duration_s = 0.0;            // stop after this long (0: when stop is set)
-  double engage_s = 1.5, hold_after_s = 0.25, return_after_s = 3.0, return_s = 4.0;  // SafetyConfig
   double sync_period_s = 0.2;         // clock-sync requests toward the operator
   bool render = true;                 // render the cameras at frame_rate_hz (simulated time)
   double frame_rate_hz = 30.0;
@@ -67,9 +67,6 @@ struct RobotNodeConfig {
                                       // since_last_s, desired_*, delayed_*) at full precision, what it did (ref_*,
                                       // act_*, the joint commands q_cmd_*); written by a log thread, never the tick
   bool realtime_priority = true;      // try SCHED_FIFO for the control thread (ignored when not permitted)
-
-  // the robot tick's configuration (the balance choice and the supervisor's ramps above)
-  wbc::TickConfig tick_config() const;
 };
 
 struct RobotReport {
